@@ -1,0 +1,80 @@
+"""Heel/toe ground contact (Eqs. 12-15), stick-slip anchors, and the tactile receptor.
+
+Contact points are heel R, toe R, heel L, toe L (4,). Vertical force (Eq. 12): while a point is
+below the ground profile, F_y = [K_gy (y_g(x) - y) - B_gy ydot]_+. Horizontal force: a spring-
+damper to the touch-down anchor x_o (Eq. 13) while |F_x| <= mu_s F_y, else kinetic friction
+-mu_k F_y sgn(xdot) (Eq. 14). Whether a point sticks or slips, and where its anchor is, are
+decided once per step (`update_anchors`) and held over the step; a slipping anchor is dragged
+to where the spring-damper law gives the kinetic force, so sticking resumes without a jump.
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from . import _numerics as nx
+from .joint_limits import unilateral
+from .params import ContactParams, Smoothing
+
+
+def ground_height(contact: ContactParams, x):
+    """Ground profile y_g(x) [m]: piecewise linear through the knots, flat beyond them."""
+    return jnp.interp(x, contact.ground_x, contact.ground_y)
+
+
+def penetration(contact: ContactParams, position: Float[Array, "4 2"]) -> Float[Array, "4"]:
+    """Depth below the ground [m] (positive in contact)."""
+    return ground_height(contact, position[:, 0]) - position[:, 1]
+
+
+def vertical_force(contact: ContactParams, smoothing: Smoothing, hard: bool, position,
+                   velocity) -> Float[Array, "4"]:
+    """Normal force F_y >= 0 [N] per point (Eq. 12)."""
+    return unilateral(penetration(contact, position), -velocity[:, 1], contact.k_y,
+                      contact.b_y, smoothing, hard, smoothing.length, smoothing.force)
+
+
+class ContactState(eqx.Module):
+    """Per-point stick-slip state held over one step."""
+
+    anchor: Float[Array, "4"]  # m, x_o of Eq. 13
+    slipping: Float[Array, "4"]  # 1 slipping (Eq. 14), 0 sticking (Eq. 13)
+
+
+def _kinetic(contact, smoothing, hard, fy, vx):
+    return -contact.mu_k * fy * nx.sign(vx, smoothing.velocity, hard)
+
+
+def _stick(contact, anchor, x, vx):
+    return contact.k_x * (anchor - x) - contact.b_x * vx
+
+
+def update_anchors(contact: ContactParams, smoothing: Smoothing, hard: bool,
+                   anchor: Float[Array, "4"], position, velocity) -> ContactState:
+    """Stick-slip decision and anchors for the coming step, from the current point motion."""
+    x, vx = position[:, 0], velocity[:, 0]
+    fy = vertical_force(contact, smoothing, hard, position, velocity)
+    touching = nx.step(penetration(contact, position), smoothing.length, hard)
+    stick = _stick(contact, anchor, x, vx)
+    slipping = nx.step(jnp.abs(stick) - contact.mu_s * fy, smoothing.force, hard)
+    dragged = x + (_kinetic(contact, smoothing, hard, fy, vx) + contact.b_x * vx) / contact.k_x
+    held = slipping * dragged + (1 - slipping) * anchor
+    return ContactState(anchor=touching * held + (1 - touching) * x, slipping=slipping)
+
+
+def ground_forces(contact: ContactParams, smoothing: Smoothing, hard: bool,
+                  state: ContactState, position, velocity) -> Float[Array, "4 2"]:
+    """Ground reaction forces (F_x, F_y) [N] on the 4 contact points (Eqs. 12-15)."""
+    x, vx = position[:, 0], velocity[:, 0]
+    fy = vertical_force(contact, smoothing, hard, position, velocity)
+    touching = nx.step(penetration(contact, position), smoothing.length, hard)
+    fx = touching * ((1 - state.slipping) * _stick(contact, state.anchor, x, vx)
+                     + state.slipping * _kinetic(contact, smoothing, hard, fy, vx))
+    return jnp.stack([fx, fy], axis=-1)
+
+
+def tactile(contact: ContactParams, smoothing: Smoothing, hard: bool,
+            force: Float[Array, "4 2"]) -> Float[Array, "2"]:
+    """Tactile receptor R_t per foot (Appendix A): 1[F_y,heel + F_y,toe - delta_F]_+."""
+    per_foot = force[:, 1].reshape(2, 2).sum(axis=1)
+    return nx.step(per_foot - contact.tactile_threshold, smoothing.force, hard)

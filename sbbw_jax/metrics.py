@@ -1,0 +1,1 @@
+def gait_metrics(t): raise NotImplementedError

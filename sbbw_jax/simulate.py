@@ -1,0 +1,75 @@
+"""Rollouts: `lax.scan` of `step`, checkpointed in chunks so reverse-mode memory stays bounded."""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.tree_util as jtu
+
+from .params import ModelParams
+from .state import ModelState
+from .step import Drive, StepOutput, step
+
+
+def n_steps_for(params: ModelParams, seconds: float) -> int:
+    """Number of steps covering `seconds` at `params.config.dt`."""
+    if seconds <= 0:
+        raise ValueError(f"seconds must be > 0, got {seconds}")
+    return int(round(seconds / params.config.dt))
+
+
+def drive_sequence(drive: Drive | None, n_steps: int, dtype) -> Drive:
+    """A `Drive` with a leading time axis of length `n_steps` (constants are broadcast)."""
+    drive = Drive() if drive is None else drive
+    push = jnp.asarray(drive.push_force, dtype)
+    command = jnp.asarray(drive.muscle_command, dtype)
+    if push.ndim == 0:
+        push = jnp.broadcast_to(push, (n_steps,))
+    if command.ndim < 3:
+        command = jnp.broadcast_to(command, (n_steps, 2, 9))
+    if push.shape != (n_steps,) or command.shape != (n_steps, 2, 9):
+        raise ValueError(f"Drive with a time axis must have push_force ({n_steps},) and "
+                         f"muscle_command ({n_steps}, 2, 9); got {push.shape} and "
+                         f"{command.shape}")
+    return Drive(push_force=push, muscle_command=command)
+
+
+def rollout(params: ModelParams, state: ModelState, drive: Drive, n_steps: int):
+    """Scan `step` over `drive` (leading axis `n_steps`): returns (final state, outputs).
+
+    Steps run in chunks of `Config.checkpoint_every` under `jax.checkpoint`, so the gradient
+    of a rollout stores one state per chunk instead of every step's intermediates.
+    """
+    def body(s, d):
+        return step(params, s, d)
+
+    chunk = max(1, min(params.config.checkpoint_every, n_steps))
+    n_chunks, remainder = divmod(n_steps, chunk)
+
+    @jax.checkpoint
+    def run_chunk(s, d):
+        return jax.lax.scan(body, s, d)
+
+    main = jtu.tree_map(lambda x: x[: n_chunks * chunk].reshape(n_chunks, chunk, *x.shape[1:]),
+                        drive)
+    state, outputs = jax.lax.scan(run_chunk, state, main)
+    outputs = jtu.tree_map(lambda x: x.reshape(n_chunks * chunk, *x.shape[2:]), outputs)
+    if remainder:
+        rest = jtu.tree_map(lambda x: x[n_chunks * chunk:], drive)
+        state, tail = jax.lax.scan(body, state, rest)
+        outputs = jtu.tree_map(lambda a, b: jnp.concatenate([a, b]), outputs, tail)
+    return state, outputs
+
+
+@eqx.filter_jit
+def simulate(params: ModelParams, state: ModelState, seconds: float,
+             drive: Drive | None = None) -> StepOutput:
+    """Roll the model out for `seconds` (static) from `state`.
+
+    **Arguments:**
+    - `drive`: None, a constant `Drive`, or a `Drive` whose leaves have a leading time axis of
+      `n_steps_for(params, seconds)` steps.
+
+    **Returns:** the trajectory, a `StepOutput` whose leaves have time as leading axis.
+    """
+    n = n_steps_for(params, seconds)
+    return rollout(params, state, drive_sequence(drive, n, state.t.dtype), n)[1]

@@ -1,0 +1,164 @@
+"""One control tick of the whole model: `step(params, state, drive) -> (state, out)`.
+
+The step reads as the paper's loop: sense (contact, tactile) -> delay lines -> pattern
+generator, presynaptic inhibition and cerebellar long loop -> alpha-motoneuron command ->
+integrate the plant over dt (linearly-implicit Euler) -> fall and finiteness checks. It is pure
+and unjitted: the caller jits, vmaps or differentiates it.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.tree_util as jtu
+from jaxtyping import Array, Float, Int
+
+from . import body as body_
+from . import cerebellum, contact, pattern_generator, reflex
+from .constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
+from .delays import push, read
+from .dynamics import HeldInputs, dynamics
+from .params import ModelParams
+from .solver import linearly_implicit_update
+from .state import ModelState, sensory_sample
+
+
+class Drive(eqx.Module):
+    """External inputs for one step (or, with a leading time axis, for a whole rollout)."""
+
+    push_force: Float[Array, "*t"] = 0.0  # N, horizontal, applied at the trunk COM
+    muscle_command: Float[Array, "*t 2 9"] = 0.0  # m, added to u_alpha
+
+
+class StepOutput(eqx.Module):
+    """What one step reports, at the start of the step (time `t`)."""
+
+    t: Float[Array, ""]  # s
+    q: Float[Array, "9"]
+    qd: Float[Array, "9"]
+    com: Float[Array, "2"]  # m, whole-body COM
+    com_velocity: Float[Array, "2"]  # m/s
+    contact_position: Float[Array, "4 2"]  # m, heel R, toe R, heel L, toe L
+    ground_force: Float[Array, "4 2"]  # N
+    tactile: Float[Array, "2"]  # R_t per foot
+    pulses: Float[Array, "2 4"]  # u_PG
+    cerebellar_command: Float[Array, "2 2"]  # u_cb before the cortical delay
+    command: Float[Array, "2 9"]  # u_alpha [m]
+    activation: Float[Array, "2 9"]  # act [m]
+    tension: Float[Array, "2 9"]  # N
+    muscle_torque: Float[Array, "2 3"]  # N m
+    limit_torque: Float[Array, "2 3"]  # N m
+    status: Int[Array, ""]
+
+
+def _delay_steps(params: ModelParams):
+    """Per-channel delays in steps for the sensory (afferent, efferent) and motor lines."""
+    d, dt = params.delays, params.config.dt
+    afferent = jnp.concatenate([jnp.tile(d.afferent, 2), d.vestibular[None],
+                                jnp.broadcast_to(d.tactile, (2,))]) / dt
+    efferent = jnp.concatenate([jnp.tile(d.efferent, 2), jnp.zeros(3)]) / dt
+    motor = jnp.tile(d.muscle_joint @ d.efferent, 2) / dt
+    return afferent, efferent, motor, d.cortical / dt
+
+
+def _neural(params: ModelParams, state: ModelState, q, tactile):
+    """Delay lines and the three controllers; returns (new lines, u_alpha, y, diagnostics)."""
+    cfg, sm = params.config, params.smoothing
+    afferent_steps, efferent_steps, motor_steps, cortical_steps = _delay_steps(params)
+    sensory = push(state.sensory, sensory_sample(q, tactile))
+    afferent = read(sensory, afferent_steps)
+    efferent = read(sensory, efferent_steps)
+
+    with jax.named_scope("pattern_generator"):
+        u_pg = pattern_generator.pulses(params.pattern, sm, cfg.hard, state.plant.phase)
+        u_sp = pattern_generator.spinal_command(params.pattern, u_pg)
+        u_sp = u_sp + pattern_generator.initiation_pulse(params.pattern, sm, cfg.hard, state.t,
+                                                          state.initiation)
+    with jax.named_scope("presynaptic_inhibition"):
+        u_reflex = reflex.presynaptic_inhibition(params.reflex, sm, cfg.hard,
+                                                 efferent[:6].reshape(2, 3))
+    with jax.named_scope("cerebellum"):
+        y = cerebellum.estimates(params.cerebellum, afferent[:6].reshape(2, 3), afferent[6],
+                                 cfg.trunk_source)
+        y_rate = (y - state.previous_estimate) / cfg.dt
+        u_cb = cerebellum.command(params.cerebellum, state.plant.cerebellum, y, y_rate,
+                                  afferent[7:])
+        cortical = push(state.cortical, u_cb.ravel())
+        u_desc = cerebellum.descending(params.cerebellum,
+                                       read(cortical, jnp.broadcast_to(cortical_steps, (4,)))
+                                       .reshape(2, 2))
+    motor = push(state.motor, (u_sp + u_desc + u_reflex).ravel())
+    u_alpha = read(motor, motor_steps).reshape(2, 9)
+    return (sensory, cortical, motor), u_alpha, y, (u_pg, u_cb)
+
+
+def _fallen(params: ModelParams, q):
+    ground = contact.ground_height(params.contact, q[0])
+    return (q[1] - ground < params.fall.min_hip_height) | (
+        jnp.abs(q[2]) > params.fall.max_trunk_pitch)
+
+
+def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
+    """Advance the model by `params.config.dt`.
+
+    **Arguments:**
+    - `params`: `ModelParams`; `state`: `ModelState`; `drive`: `Drive` for this step (None: no
+      external input).
+
+    **Returns:** `(new_state, StepOutput)`. Once a trajectory has fallen (or become
+    non-finite) the state is frozen and `status` says why; time keeps advancing.
+    """
+    cfg, sm = params.config, params.smoothing
+    drive = Drive() if drive is None else drive
+    plant = state.plant
+    q, qd = plant.q, plant.qd
+
+    with jax.named_scope("sense"):
+        position, velocity = jax.jvp(lambda x: body_.points(params.body, x)[7:], (q,), (qd,))
+        anchors = contact.update_anchors(params.contact, sm, cfg.hard, state.contact.anchor,
+                                         position, velocity)
+        grf = contact.ground_forces(params.contact, sm, cfg.hard, anchors, position, velocity)
+        tactile = contact.tactile(params.contact, sm, cfg.hard, grf)
+
+    if cfg.neural:
+        lines, u_alpha, y, (u_pg, u_cb) = _neural(params, state, q, tactile)
+    else:
+        lines = (state.sensory, state.cortical, state.motor)
+        u_alpha = jnp.zeros((2, 9), q.dtype)
+        y, u_pg, u_cb = state.previous_estimate, jnp.zeros((2, 4)), jnp.zeros((2, 2))
+    u_alpha = u_alpha + params.motor.tonic + drive.muscle_command
+
+    with jax.named_scope("integrate"):
+        held = HeldInputs(command=u_alpha, estimate=y, contact=anchors,
+                          push=jnp.asarray(drive.push_force, q.dtype))
+        new_plant, forces = linearly_implicit_update(dynamics, state.t, state.t + cfg.dt, plant,
+                                                     (params, held))
+
+    with jax.named_scope("outcome"):
+        finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(x))
+                                    for x in jtu.tree_leaves(new_plant)]))
+        alive = state.status == STATUS_OK
+        fell = alive & finite & _fallen(params, new_plant.q)
+        status = jnp.where(alive & ~finite, STATUS_NONFINITE,
+                           jnp.where(fell, STATUS_FELL, state.status)).astype(jnp.int32)
+        advance = alive & finite
+        sensory, cortical, motor = lines
+        candidate = ModelState(
+            t=state.t, plant=new_plant, contact=anchors, sensory=sensory, cortical=cortical,
+            motor=motor, previous_estimate=y, initiation=state.initiation, status=status,
+            fall_time=jnp.where(fell, state.t + cfg.dt, state.fall_time),
+        )
+        new_state = jtu.tree_map(lambda new, old: jnp.where(advance, new, old), candidate, state)
+        new_state = eqx.tree_at(lambda s: (s.t, s.status, s.fall_time), new_state,
+                                (state.t + cfg.dt, status, candidate.fall_time))
+
+    kin = forces.kinematics
+    weights = body_.segment_masses(params.body) / body_.total_mass(params.body)
+    out = StepOutput(
+        t=state.t, q=q, qd=qd,
+        com=weights @ kin.position[:7], com_velocity=weights @ kin.velocity[:7],
+        contact_position=kin.position[7:], ground_force=forces.ground, tactile=tactile,
+        pulses=u_pg, cerebellar_command=u_cb, command=u_alpha, activation=plant.activation[1],
+        tension=forces.tension, muscle_torque=forces.muscle_torque,
+        limit_torque=forces.limit_torque, status=state.status,
+    )
+    return new_state, out
