@@ -1,0 +1,86 @@
+"""Ground contact: no force in the air, body weight at rest, smooth at rest, stick-slip."""
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import sbbw_jax
+from sbbw_jax import body, contact
+from sbbw_jax.contact import ContactState
+
+from helpers import airborne
+
+
+@pytest.fixture(scope="module")
+def statue_params(params):
+    """Muscles and control off; every joint held by its stops at the standing posture (ankles
+    0.05 rad, the COM over mid-foot): one rigid body on two flat feet."""
+    p = sbbw_jax.with_config(params, muscles=False, neural=False)
+    posture = jnp.asarray([float(params.initial.standing_ankle), 0.0, 0.0])
+    return eqx.tree_at(lambda p: (p.joint_limits.lower, p.joint_limits.upper), p,
+                       (posture, posture))
+
+
+@pytest.fixture(scope="module")
+def statue(statue_params):
+    return sbbw_jax.simulate(statue_params, sbbw_jax.initial_state(statue_params, "standing"),
+                             1.5)
+
+
+def test_no_force_above_ground(params):
+    state = airborne(params, sbbw_jax.initial_state(params), height=0.01)
+    kin = body.kinematics(params.body, state.plant.q, state.plant.qd)
+    down = jnp.tile(jnp.asarray([0.0, -2.0]), (4, 1))  # falling fast toward the ground
+    anchors = ContactState(kin.position[7:, 0], jnp.zeros(4))
+    force = contact.ground_forces(params.contact, params.smoothing, True, anchors,
+                                  kin.position[7:], down)
+    np.testing.assert_array_equal(force, 0.0)
+
+
+def test_resting_ground_force_equals_body_weight(params, statue):
+    weight = float(body.total_mass(params.body) * params.body.gravity)
+    total = np.asarray(statue.ground_force[:, :, 1].sum(axis=1))
+    rest = total[-1000:]  # last 0.5 s
+    np.testing.assert_allclose(rest.mean(), weight, rtol=0.01)
+    # Smooth, no chatter: the step-to-step change at rest is tiny.
+    assert np.max(np.abs(np.diff(rest))) < 0.5
+    assert np.max(np.abs(statue.qd[-1])) < 1e-2  # settled to within 1 cm/s, 0.01 rad/s
+
+
+def test_newton_law_of_the_whole_body(params, statue):
+    """Sum of ground forces plus weight equals total mass times COM acceleration (settling)."""
+    dt, mass = params.config.dt, float(body.total_mass(params.body))
+    acc = np.diff(np.asarray(statue.com_velocity), axis=0) / dt
+    net = np.asarray(statue.ground_force.sum(axis=1))[:-1] - [0.0, mass * 9.81]
+    assert np.abs(acc[:400]).max() > 1.0  # the feet sink in and the body rocks at first
+    # After the first 10 ms of touch-down (where the implicit damping step and the start-of-step
+    # force differ most), within 1 % of body weight.
+    np.testing.assert_allclose(net[20:], mass * acc[20:], atol=0.01 * mass * 9.81)
+
+
+def _one_point(fy_target, displacement, velocity, params):
+    """A single contact point penetrating so that F_y = fy_target, anchor `displacement` behind."""
+    c = params.contact
+    depth = fy_target / c.k_y
+    position = jnp.tile(jnp.asarray([0.0, -depth]), (4, 1))
+    vel = jnp.tile(jnp.asarray([velocity, 0.0]), (4, 1))
+    anchor = jnp.full(4, displacement)
+    return position, vel, anchor
+
+
+@pytest.mark.parametrize("margin, slipping", [(0.99, 0.0), (1.01, 1.0)])
+def test_stick_slip_switch_at_mu_s_fy(params, margin, slipping):
+    c = params.contact
+    fy = 400.0
+    # Spring force k_x * d at rest equals margin * mu_s * F_y.
+    d = margin * float(c.mu_s) * fy / float(c.k_x)
+    position, velocity, anchor = _one_point(fy, d, 0.0, params)
+    state = contact.update_anchors(c, params.smoothing, True, anchor, position, velocity)
+    np.testing.assert_array_equal(state.slipping, slipping)
+    moving = _one_point(fy, d, 0.2, params)
+    state = contact.update_anchors(c, params.smoothing, True, moving[2], moving[0], moving[1])
+    force = contact.ground_forces(c, params.smoothing, True, state, moving[0], moving[1])
+    np.testing.assert_allclose(force[:, 1], fy, rtol=1e-12)
+    if slipping:  # kinetic friction opposes the motion with mu_k F_y (Eq. 14)
+        np.testing.assert_allclose(force[:, 0], -float(c.mu_k) * fy, rtol=1e-12)
