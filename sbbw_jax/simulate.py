@@ -61,9 +61,21 @@ def rollout(params: ModelParams, state: ModelState, drive: Drive, n_steps: int):
 
 
 @eqx.filter_jit
+def _simulate(params, state, seconds, drive):
+    n = n_steps_for(params, seconds)
+    return rollout(params, state, drive_sequence(drive, n, state.t.dtype), n)[1]
+
+
+def _strongly_typed(tree):
+    """Arrays without JAX's weak type, so `jnp.asarray(1.0)` edits do not trigger recompiles."""
+    return jtu.tree_map(lambda x: jnp.asarray(x, dtype=x.dtype)
+                        if isinstance(x, jax.Array) and x.weak_type else x, tree)
+
+
 def simulate(params: ModelParams, state: ModelState, seconds: float,
              drive: Drive | None = None) -> StepOutput:
-    """Roll the model out for `seconds` (static) from `state`.
+    """Roll the model out for `seconds` (static) from `state`; jitted, compiled once per
+    `Config`, `seconds` and array shapes.
 
     **Arguments:**
     - `drive`: None, a constant `Drive`, or a `Drive` whose leaves have a leading time axis of
@@ -71,5 +83,5 @@ def simulate(params: ModelParams, state: ModelState, seconds: float,
 
     **Returns:** the trajectory, a `StepOutput` whose leaves have time as leading axis.
     """
-    n = n_steps_for(params, seconds)
-    return rollout(params, state, drive_sequence(drive, n, state.t.dtype), n)[1]
+    return _simulate(_strongly_typed(params), _strongly_typed(state), seconds,
+                     _strongly_typed(drive))
