@@ -8,6 +8,7 @@ import jax.tree_util as jtu
 from .params import ModelParams
 from .state import ModelState
 from .step import Drive, StepOutput, step
+from .validate import check_params
 
 
 def n_steps_for(params: ModelParams, seconds: float) -> int:
@@ -83,5 +84,6 @@ def simulate(params: ModelParams, state: ModelState, seconds: float,
 
     **Returns:** the trajectory, a `StepOutput` whose leaves have time as leading axis.
     """
+    check_params(params)
     return _simulate(_strongly_typed(params), _strongly_typed(state), seconds,
                      _strongly_typed(drive))
