@@ -4,7 +4,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .dynamics import ContinuousState as ContinuousState
 from .dynamics import vector_field as vector_field
-# METRICS_IMPORT
+from .metrics import gait_metrics as gait_metrics
 from .params import Config as Config
 from .params import ModelParams as ModelParams
 from .params import paper_params as paper_params

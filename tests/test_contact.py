@@ -78,9 +78,16 @@ def test_stick_slip_switch_at_mu_s_fy(params, margin, slipping):
     position, velocity, anchor = _one_point(fy, d, 0.0, params)
     state = contact.update_anchors(c, params.smoothing, True, anchor, position, velocity)
     np.testing.assert_array_equal(state.slipping, slipping)
-    moving = _one_point(fy, d, 0.2, params)
+    # Moving forward at 0.2 m/s, anchor placed so the spring-damper force is
+    # -margin * mu_s * F_y (backward, opposing the motion).
+    v = 0.2
+    d_moving = (-margin * float(c.mu_s) * fy + float(c.b_x) * v) / float(c.k_x)
+    moving = _one_point(fy, d_moving, v, params)
     state = contact.update_anchors(c, params.smoothing, True, moving[2], moving[0], moving[1])
+    np.testing.assert_array_equal(state.slipping, slipping)
     force = contact.ground_forces(c, params.smoothing, True, state, moving[0], moving[1])
     np.testing.assert_allclose(force[:, 1], fy, rtol=1e-12)
     if slipping:  # kinetic friction opposes the motion with mu_k F_y (Eq. 14)
         np.testing.assert_allclose(force[:, 0], -float(c.mu_k) * fy, rtol=1e-12)
+    else:
+        np.testing.assert_allclose(force[:, 0], -margin * float(c.mu_s) * fy, rtol=1e-9)

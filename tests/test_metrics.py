@@ -60,7 +60,7 @@ def synthetic_gait(seconds=8.0, right_step=0.65, left_step=0.55, fall_at=None,
         q[:, 4 + 3 * leg] = np.where(swing, swing_knee_deg[leg] * np.sin(np.pi * swing_phase),
                                      stance_knee_deg)
     q[:, [4, 7]] = np.deg2rad(q[:, [4, 7]])
-    force[3 * CYCLE, 0, 1] = 1.5 * WEIGHT  # right heel spike at a heel strike
+    force[3 * CYCLE:3 * CYCLE + 1, 0, 1] = 1.5 * WEIGHT  # right heel spike at a heel strike
     torque = np.zeros((n, 2, 3))
     torque[:, 0, 2] = 10 * np.sin(2 * np.pi * t)
     torque[:, 1, 2] = 10.0
@@ -146,6 +146,7 @@ def test_contact_bounce_is_bridged():
     ((0.034, -0.034), 0.5, False),  # left lands toe first: half the landings
     ((-0.034, -0.034), 0.0, True),
     ((0.005, 0.005), 1.0, True),  # heel first but toe within 10 ms
+    ((0.0, 0.0), 0.0, True),  # heel and toe in the same step: not heel first
 ])
 def test_landing_order(gap, heel_first, flat):
     m = gait_metrics(synthetic_gait(touch_gap_s=gap), PARAMS)
