@@ -91,3 +91,17 @@ def test_stick_slip_switch_at_mu_s_fy(params, margin, slipping):
         np.testing.assert_allclose(force[:, 0], -float(c.mu_k) * fy, rtol=1e-12)
     else:
         np.testing.assert_allclose(force[:, 0], -margin * float(c.mu_s) * fy, rtol=1e-9)
+
+
+def test_ground_profile_step_and_slope(params):
+    """y_g(x) is piecewise linear: a 10 cm step at x = 1 m and a 5 % slope beyond x = 2 m."""
+    c = eqx.tree_at(lambda c: (c.ground_x, c.ground_y), params.contact,
+                    (jnp.asarray([-10.0, 1.0, 1.001, 2.0, 12.0]),
+                     jnp.asarray([0.0, 0.0, 0.1, 0.1, 0.6])))
+    np.testing.assert_allclose(contact.ground_height(c, jnp.asarray([0.5, 1.5, 3.0])),
+                               [0.0, 0.1, 0.15], atol=1e-12)
+    # A point 5 mm above flat ground but past the step is 95 mm deep in it.
+    position = jnp.asarray([[0.5, 0.005], [1.5, 0.005], [3.0, 0.155], [3.0, 0.145]])
+    force = contact.vertical_force(c, params.smoothing, True, position, jnp.zeros((4, 2)))
+    np.testing.assert_allclose(force, [0.0, float(c.k_y) * 0.095, 0.0, float(c.k_y) * 0.005],
+                               rtol=1e-9)
