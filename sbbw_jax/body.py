@@ -3,9 +3,13 @@
 Coordinates `q` (9,) = (hip x, hip y, trunk pitch, ankle/knee/hip of the right leg, then of the
 left leg); see `constants`. Absolute segment angles are counter-clockwise (x forward, y up):
 trunk -pitch (measured from up), thigh `hip - pitch`, shank `thigh - knee`, foot `shank + ankle`
-(thigh and shank measured from down, foot from the forward horizontal). Every point position is
-an explicit function of `q`; Jacobians and velocity-product terms come from forward-mode autodiff,
-so the dynamics are exact for the geometry written here.
+(thigh and shank measured from down, foot from the forward horizontal).
+
+Every point is the hip plus a sum of segment-fixed vectors rotated by their segment's absolute
+angle, p = hip + sum_s R(phi_s) w_s, and the angles are linear in q (phi = A q, `ANGLE_JACOBIAN`).
+So the kinematics are closed-form (`kinematics`): dp/dq = [I 0] + sum_s perp(R w_s) A_s and
+(dJ/dt) qd = -sum_s R(phi_s) w_s omega_s^2, with omega = A qd; no autodiff and one sin/cos per
+segment. `skeleton` spells out the same geometry joint by joint (for drawing and tests).
 """
 
 import equinox as eqx
@@ -90,11 +94,40 @@ def segment_inertias(body: BodyParams) -> Float[Array, "7"]:
     return jnp.concatenate([body.inertia[:1], jnp.tile(body.inertia[1:], 2)])
 
 
+def point_vectors(body: BodyParams) -> Float[Array, "11 7 2"]:
+    """w[p, s]: the vector [m] in segment s's frame (unrotated) that segment s adds on the way
+    from the hip to point p (zero where s is not on that chain). Points as in `points`."""
+    zero = jnp.zeros((2,), body.heel.dtype)
+    down = lambda length: jnp.stack([jnp.zeros_like(length), -length])  # noqa: E731
+    thigh, shank = down(body.thigh_length), down(body.shank_length)
+    rows = [[down(-body.trunk_com_height)] + [zero] * 6]  # trunk COM: up from the hip
+
+    def leg(entries, leg_index):
+        row = [zero] * 7
+        for k, w in enumerate(entries):
+            row[1 + 3 * leg_index + k] = w
+        return row
+
+    for i in range(2):
+        rows += [leg([down(body.thigh_com_ratio * body.thigh_length)], i),
+                 leg([thigh, down(body.shank_com_ratio * body.shank_length)], i),
+                 leg([thigh, shank, body.foot_com], i)]
+    for i in range(2):
+        rows += [leg([thigh, shank, body.heel], i), leg([thigh, shank, body.toe], i)]
+    return jnp.stack([jnp.stack(r) for r in rows])
+
+
+def _rotated_vectors(body: BodyParams, q):
+    """R(phi_s) w[p, s] (11, 7, 2) for the configuration q."""
+    angles = segment_angles(q)
+    c, s = jnp.cos(angles), jnp.sin(angles)
+    w = point_vectors(body).astype(q.dtype)
+    return jnp.stack([c * w[..., 0] - s * w[..., 1], s * w[..., 0] + c * w[..., 1]], axis=-1)
+
+
 def points(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "11 2"]:
     """Segment COMs (7) then contact points heel R, toe R, heel L, toe L [m]."""
-    sk = skeleton(body, q)
-    contacts = jnp.stack([sk.heel[0], sk.toe[0], sk.heel[1], sk.toe[1]])
-    return jnp.concatenate([sk.segment_com, contacts])
+    return q[:2] + jnp.sum(_rotated_vectors(body, q), axis=1)
 
 
 def total_mass(body: BodyParams):
@@ -120,11 +153,16 @@ class Kinematics(eqx.Module):
 
 
 def kinematics(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]) -> Kinematics:
-    """All point kinematics at (q, qd)."""
-    f = lambda x: points(body, x)  # noqa: E731
-    position, jacobian = f(q), jax.jacfwd(f)(q)
-    velocity = jacobian @ qd
-    bias = jax.jvp(lambda x: jax.jvp(f, (x,), (qd,))[1], (q,), (qd,))[1]
+    """All point kinematics at (q, qd), in closed form (see the module docstring)."""
+    rel = _rotated_vectors(body, q)  # (11, 7, 2)
+    perp = jnp.stack([-rel[..., 1], rel[..., 0]], axis=-1)  # d rel / d phi_s
+    angle_jac = jnp.asarray(ANGLE_JACOBIAN, q.dtype)
+    omega = angle_jac @ qd
+    base = jnp.asarray(np.eye(2, 9), q.dtype)  # the hip's (x, y) rows
+    position = q[:2] + jnp.sum(rel, axis=1)
+    jacobian = base + jnp.einsum("psk,sq->pkq", perp, angle_jac)
+    velocity = qd[:2] + jnp.einsum("psk,s->pk", perp, omega)
+    bias = -jnp.einsum("psk,s->pk", rel, omega**2)
     return Kinematics(position, velocity, jacobian, bias)
 
 

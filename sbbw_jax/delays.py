@@ -39,3 +39,33 @@ def read(line: DelayLine, delay_steps: Float[Array, " n_channels"]) -> Float[Arr
     older = (newer - 1) % n_taps
     channels = jnp.arange(line.buffer.shape[1])
     return (1 - frac) * line.buffer[newer, channels] + frac * line.buffer[older, channels]
+
+
+# The pair below lets a step read its delayed signals and commit its push separately, so that a
+# step that must not advance (a frozen, fallen trajectory) leaves the buffer alone by writing one
+# row, instead of selecting between two whole buffers, and no buffer is copied for the reads
+# (see docs/notes/performance.md).
+
+
+def read_pushed(line: DelayLine, sample: Float[Array, " n_channels"],
+                delay_steps: Float[Array, " n_channels"]) -> Float[Array, " n_channels"]:
+    """`read(push(line, sample), delay_steps)`, read from `line` itself (no updated buffer)."""
+    n_taps = line.buffer.shape[0]
+    whole = jnp.floor(delay_steps)
+    frac = delay_steps - whole
+    lag = whole.astype(jnp.int32)
+    channels = jnp.arange(line.buffer.shape[1])
+
+    def tap(k):  # k steps before the pushed sample: k = 0 is the sample, else the old buffer
+        value = line.buffer[(line.head + 1 - k) % n_taps, channels]
+        return jnp.where(k == 0, sample, value)
+
+    return (1 - frac) * tap(lag) + frac * tap(lag + 1)
+
+
+def push_if(line: DelayLine, sample: Float[Array, " n_channels"], advance) -> DelayLine:
+    """`push(line, sample)` where `advance`, else `line`, writing a single row."""
+    n_taps = line.buffer.shape[0]
+    head = (line.head + 1) % n_taps
+    row = jnp.where(advance, sample, line.buffer[head])
+    return DelayLine(line.buffer.at[head].set(row), jnp.where(advance, head, line.head))

@@ -71,8 +71,9 @@ def plant_forces(params: ModelParams, y: ContinuousState, held: HeldInputs) -> P
     return PlantForces(kin, ground, tension, muscle_torque, limit_torque)
 
 
-def dynamics(t, y: ContinuousState, args) -> tuple[ContinuousState, PlantForces]:
-    """dy/dt and the forces behind it; `args = (params, held)`."""
+def mass_form(t, y: ContinuousState, args):
+    """The plant as `M qdd = rhs`: returns `(M, rhs, dy, forces)`; `dy` is dy/dt except its
+    `qd` field, which is left as zeros (the solver does the solve; see `solver`)."""
     del t
     params, held = args
     forces = plant_forces(params, y, held)
@@ -83,17 +84,26 @@ def dynamics(t, y: ContinuousState, args) -> tuple[ContinuousState, PlantForces]
     joint_torque = (forces.muscle_torque + forces.limit_torque).reshape(-1)
     generalized = generalized.at[3:].add(joint_torque)
     generalized = generalized + held.push * kin.jacobian[0, 0]  # trunk COM, horizontal
-    qdd = jnp.linalg.solve(mass, generalized - bias)
     neural = params.config.neural
     derivative = ContinuousState(
         q=y.qd,
-        qd=qdd,
+        qd=jnp.zeros_like(y.qd),
         activation=muscles.activation_derivative(params.muscles, y.activation, held.command),
         cerebellum=(cerebellum.filter_derivative(params.cerebellum, y.cerebellum, held.estimate)
                     if neural else jnp.zeros_like(y.cerebellum)),
         phase=jnp.broadcast_to(params.pattern.frequency, y.phase.shape).astype(y.phase.dtype),
     )
-    return derivative, forces
+    return mass, generalized - bias, derivative, forces
+
+
+def dynamics(t, y: ContinuousState, args) -> tuple[ContinuousState, PlantForces]:
+    """dy/dt and the forces behind it; `args = (params, held)`."""
+    mass, rhs, derivative, forces = mass_form(t, y, args)
+    return eqx.tree_at(lambda d: d.qd, derivative, jnp.linalg.solve(mass, rhs)), forces
+
+
+# `solver.linearly_implicit_update` uses this to factor (M - h d rhs/d qd) once per step.
+dynamics.mass_form = mass_form
 
 
 def vector_field(t, y: ContinuousState, args) -> ContinuousState:

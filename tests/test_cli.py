@@ -1,6 +1,9 @@
-"""The `sbbw` command line: one real `walk` run, argument errors, the push drive."""
+"""The `sbbw` command line: one real `walk` and `sweep` run, argument errors, the push drive,
+every verb's help and the script verbs."""
 
+import csv
 import json
+import shlex
 import subprocess
 import sys
 
@@ -8,6 +11,7 @@ import numpy as np
 import pytest
 
 import sbbw_jax as sj
+from sbbw_jax import cli
 from sbbw_jax.cli import main, push_drive
 from sbbw_jax.metrics import PATHOLOGICAL_CRITERIA, gait_metrics
 from sbbw_jax.param_io import save_params
@@ -24,10 +28,12 @@ def test_walk_writes_the_output_contract(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["walk", "--seconds", "1", "--f-pg", "1.1", "--params", str(params_file),
                  "--out", str(out)]) == 0
-    assert {p.name for p in out.iterdir()} == {"metrics.json", "stick_figure.png",
-                                               "joint_angles.png", "trajectory.npz"}
-    for png in ("stick_figure.png", "joint_angles.png"):
+    figures = {"stick_figure.png", "joint_angles.png", "ground_forces.png", "activations.png"}
+    assert {p.name for p in out.iterdir()} == figures | {"metrics.json", "stick_figure.gif",
+                                                         "trajectory.npz"}
+    for png in figures:
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "stick_figure.gif").read_bytes()[:6] == b"GIF89a"
     metrics = json.loads((out / "metrics.json").read_text())
     assert SPEC_KEYS <= set(metrics)
     assert isinstance(metrics["fell"], bool)
@@ -89,3 +95,90 @@ def test_help_and_module_entry_point():
 def test_import_does_not_load_matplotlib():
     code = "import sys, sbbw_jax; sys.exit('matplotlib' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+# The sweep run here has the shapes and static settings of test_sweep's, so one compile serves.
+SWEEP_ARGS = ["sweep", "--grid", "lesion", "--lesions", "none,weak_i2", "--seconds", "0.6",
+              "--window", "0.2"]
+
+
+def test_sweep_writes_table_json_and_map(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main([*SWEEP_ARGS, "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"sweep.csv", "sweep.json", "sweep_map.png"}
+    with open(out / "sweep.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["lesion"] for r in rows] == ["none", "weak_i2"]
+    assert rows[0]["fell"] == "False" and rows[1]["fell"] == "True"
+    data = json.loads((out / "sweep.json").read_text())
+    assert data["settings"]["grid"] == "lesion" and data["settings"]["seconds"] == 0.6
+    assert [r["lesion"] for r in data["rows"]] == ["none", "weak_i2"]
+    assert (out / "sweep_map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    captured = capsys.readouterr()
+    assert "2 members" in captured.out and "fell at" in captured.out
+    assert "sweep [" in captured.err  # the progress bar
+
+
+def test_sweep_defaults_are_a_small_speed_grid():
+    parser = cli.build_parser()
+    args = parser.parse_args(["sweep"])
+    grid, axes = cli._sweep_axes(args, {}, parser)
+    assert grid == "speed" and [a.name for a in axes] == ["f_pg", "eta_pg"]
+    assert [len(a) for a in axes] == [2, 2]
+    args = parser.parse_args(["sweep", "--set", "cerebellum.gk[1]=20,30"])
+    grid, axes = cli._sweep_axes(args, {}, parser)
+    assert grid == "custom" and axes[0].targets == ("cerebellum.gk[1]",)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sweep", "--set", "cerebellum.gq=1,2"], "'cerebellum.gq' is not a parameter"),
+    (["sweep", "--set", "cerebellum.gk[5]=1"], "out of range"),
+    (["sweep", "--grid", "push", "--seconds", "2"], "after --seconds 2"),
+    (["sweep", "--lesions", "none,amnesia", "--grid", "lesion"], "unknown lesion 'amnesia'"),
+    (["sweep", "--f-pg", "1,x"], "comma-separated numbers"),
+    (["sweep", "--grid", "custom"], "needs at least one --set or --scale"),
+])
+def test_bad_sweep_arguments_exit_with_a_message(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main([*argv, "--quiet"])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def _examples(help_text: str) -> list[list[str]]:
+    lines = help_text.split("example")[1].splitlines()[1:]
+    return [shlex.split(line)[1:] for line in lines if line.strip().startswith("sbbw ")]
+
+
+@pytest.mark.parametrize("verb", ["walk", "sweep", "reproduce", "bench"])
+def test_every_verb_help_shows_examples_that_parse(verb):
+    parser = cli.build_parser()
+    verb_parser = parser._subparsers._group_actions[0].choices[verb]
+    examples = _examples(verb_parser.format_help())
+    assert examples and all(argv[0] == verb for argv in examples)
+    for argv in examples:
+        args, unknown = parser.parse_known_args(argv)
+        assert args.verb == verb and (not unknown or verb in ("reproduce", "bench"))
+
+
+def test_main_help_lists_every_verb():
+    text = cli.build_parser().format_help()
+    for verb in ("walk", "sweep", "reproduce", "bench"):
+        assert f"sbbw {verb}" in text
+
+
+@pytest.mark.parametrize("verb, script", [("reproduce", "run_all.py"),
+                                          ("bench", "benchmark.py")])
+def test_script_verbs_run_the_script_or_explain(verb, script, tmp_path, capsys):
+    folder = tmp_path / "experiments"
+    folder.mkdir()
+    assert main([verb, "--experiments", str(folder)]) == 1
+    assert f"{script} not found" in capsys.readouterr().err
+    (folder / script).write_text(
+        "import pathlib, sys\n"
+        "pathlib.Path('args.json').write_text(__import__('json').dumps(sys.argv[1:]))\n"
+        "sys.exit(3)\n")
+    assert main([verb, "--experiments", str(folder), "--quick", "x"]) == 3
+    assert json.loads((tmp_path / "args.json").read_text()) == ["--quick", "x"]
+    assert main([verb, "--experiments", str(folder), "--", "--json", "y"]) == 3
+    assert json.loads((tmp_path / "args.json").read_text()) == ["--json", "y"]

@@ -1,0 +1,504 @@
+"""Benchmark: the full SBBW step against MuJoCo (C) and MJX on a body of the same masses.
+
+Measures, on this machine and in one run:
+
+- our rollout of `--seconds` (default 10 s) as one jitted `lax.scan`: steps/s and real-time
+  factor, for the final state only and with the whole trajectory recorded (`simulate`);
+- vmapped batches (default 16, 128, 1024 environments) of `--batch-seconds`: env-steps/s;
+- the reverse-mode gradient of a gait cost (-(final COM x) + mean squared trunk pitch, smooth
+  thresholds) through `--seconds`, from the paper's walking start and from a standing start
+  with tonic TA/SO co-activation: time relative to the forward cost, XLA's peak buffer size and
+  the worker's peak RSS;
+- compile times (trace + lower + compile) of the rollout and of its gradient;
+- float32 and float64 (each in its own worker process, so the x64 flag and the peak RSS are
+  clean);
+- MuJoCo (C) on `experiments/sbbw_biped.xml` at the same dt, one thread and two, and MJX on CPU
+  for one scene and a batch: skipped with a note if `mujoco` / `mujoco-mjx` are not installed
+  (`pip install -e ".[bench]"`);
+- the arithmetic ceiling: FLOPs per step from XLA's cost analysis against a measured matmul
+  GFLOP/s of this machine.
+
+Every number is the median of `--repeats` timed calls after one warm-up call, with
+`block_until_ready`. Usage:
+
+    python experiments/benchmark.py [--quick] [--json FILE] [--skip-mujoco] [--skip-mjx]
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+HERE = pathlib.Path(__file__).resolve().parent
+MJCF = HERE / "sbbw_biped.xml"
+
+
+def _median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def _timed(fn, repeats):
+    """Median wall time [s] of `fn()` over `repeats` calls, after one warm-up call."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return _median(times)
+
+
+def _peak_rss_mb():
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+# ------------------------------------------------------------------------------------------
+# Workers (each runs in its own process and prints one JSON object on its last line)
+# ------------------------------------------------------------------------------------------
+
+
+def _jax_setup(dtype):
+    import jax
+
+    jax.config.update("jax_enable_x64", dtype == "float64")
+    return jax
+
+
+def _compile(jax, fn, *args):
+    """(compiled, seconds for trace + lower + compile)."""
+    t0 = time.perf_counter()
+    compiled = jax.jit(fn).lower(*args).compile()
+    return compiled, time.perf_counter() - t0
+
+
+def _flops(compiled):
+    cost = compiled.cost_analysis()
+    if isinstance(cost, (list, tuple)):
+        cost = cost[0] if cost else {}
+    return float(cost.get("flops", float("nan"))) if cost else float("nan")
+
+
+def _peak_bytes(compiled):
+    """XLA's peak buffer estimate: arguments + outputs + temporaries (minus aliasing)."""
+    mem = compiled.memory_analysis()
+    if mem is None:
+        return float("nan")
+    return float(mem.argument_size_in_bytes + mem.output_size_in_bytes
+                 + mem.temp_size_in_bytes - mem.alias_size_in_bytes)
+
+
+def _standing(params):
+    """The standing start of the issue: pattern generator and initiation pulse off, TA and SO
+    at a tonic 0.1 m (the body moves for about 2 s, then settles)."""
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    from sbbw_jax.constants import SO, TA
+
+    tonic = jnp.zeros(9).at[TA].set(0.1).at[SO].set(0.1)
+    return eqx.tree_at(lambda p: (p.pattern.intensity, p.pattern.initiation_amplitude,
+                                  p.motor.tonic), params,
+                       (jnp.asarray(0.0), jnp.asarray(0.0), tonic))
+
+
+def worker_forward(args):
+    """Single rollouts, batches, FLOPs per step and the matmul rate, in `args.dtype`."""
+    jax = _jax_setup(args.dtype)
+    import equinox as eqx
+    import jax.numpy as jnp
+
+    import sbbw_jax
+    from sbbw_jax.simulate import drive_sequence, n_steps_for, rollout
+
+    params = sbbw_jax.paper_params()
+    state = sbbw_jax.initial_state(params)
+    dtype = state.t.dtype
+    n = n_steps_for(params, args.seconds)
+    drive = drive_sequence(None, n, dtype)
+    result = {"dtype": str(dtype), "dt": params.config.dt, "steps": n, "seconds": args.seconds}
+
+    def final_state(p, s, d):
+        return rollout(p, s, d, n)[0]
+
+    def trajectory(p, s, d):
+        return rollout(p, s, d, n)
+
+    compiled, result["compile_rollout_s"] = _compile(jax, final_state, params, state, drive)
+    t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
+    result["rollout_steps_per_s"] = n / t
+    result["rollout_rtf"] = args.seconds / t
+    compiled, result["compile_trajectory_s"] = _compile(jax, trajectory, params, state, drive)
+    t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
+    result["trajectory_steps_per_s"] = n / t
+
+    # Batches: vmap over initial states (joint speeds perturbed), final state only.
+    nb = n_steps_for(params, args.batch_seconds)
+    bdrive = drive_sequence(None, nb, dtype)
+    for batch in args.batches:
+        noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, 9), dtype)
+        states = jax.vmap(lambda e: eqx.tree_at(lambda s: s.plant.qd, state,
+                                                state.plant.qd + e))(noise)
+        fn = jax.vmap(lambda s: rollout(params, s, bdrive, nb)[0])
+        compiled, compile_s = _compile(jax, fn, states)
+        t = _timed(lambda: jax.block_until_ready(compiled(states)),
+                   max(1, args.repeats if batch <= 128 else args.repeats // 2))
+        result[f"batch{batch}_env_steps_per_s"] = batch * nb / t
+        result[f"batch{batch}_compile_s"] = compile_s
+
+    # Arithmetic ceiling: XLA's FLOP count of one step against a measured matmul rate.
+    step_compiled = jax.jit(lambda p, s: sbbw_jax.step(p, s)).lower(params, state).compile()
+    result["flops_per_step"] = _flops(step_compiled)
+    size = 1024
+    a = jax.random.normal(jax.random.PRNGKey(1), (size, size), dtype)
+    matmul = jax.jit(jnp.dot)
+    t = _timed(lambda: matmul(a, a).block_until_ready(), args.repeats)
+    result["matmul_gflops"] = 2 * size**3 / t / 1e9
+    result["peak_rss_mb"] = _peak_rss_mb()
+    return result
+
+
+def worker_gradient(args):
+    """Reverse-mode gradient of a gait cost through `args.seconds`, smooth thresholds."""
+    jax = _jax_setup(args.dtype)
+    import equinox as eqx
+    import jax.numpy as jnp
+    import numpy as np
+
+    import sbbw_jax
+    from sbbw_jax.simulate import drive_sequence, n_steps_for, rollout
+
+    base = sbbw_jax.with_config(sbbw_jax.paper_params(), hard=False)
+    n = n_steps_for(base, args.seconds)
+    result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds}
+    for start in ("walking", "standing"):
+        params = base if start == "walking" else _standing(base)
+        state = sbbw_jax.initial_state(params, start)
+        drive = drive_sequence(None, n, state.t.dtype)
+        diff, static = eqx.partition(params, eqx.is_inexact_array)
+
+        def cost(diff, s, d):
+            final, out = rollout(eqx.combine(diff, static), s, d, n)
+            del final
+            return -out.com[-1, 0] + jnp.mean(out.q[:, 2] ** 2)
+
+        fwd, compile_fwd = _compile(jax, cost, diff, state, drive)
+        t_fwd = _timed(lambda: fwd(diff, state, drive).block_until_ready(), args.repeats)
+        grad, compile_grad = _compile(jax, jax.value_and_grad(cost), diff, state, drive)
+        t_grad = _timed(lambda: jax.block_until_ready(grad(diff, state, drive)), args.repeats)
+        value, g = grad(diff, state, drive)
+        leaves = jax.tree_util.tree_leaves(g)
+        finite = bool(all(bool(jnp.all(jnp.isfinite(x))) for x in leaves))
+        norm = float(np.sqrt(sum(np.sum(np.asarray(x, np.float64) ** 2) for x in leaves)))
+        result[start] = {
+            "forward_s": t_fwd, "gradient_s": t_grad, "ratio": t_grad / t_fwd,
+            "compile_forward_s": compile_fwd, "compile_gradient_s": compile_grad,
+            "xla_peak_mb": _peak_bytes(grad) / 2**20, "finite": finite, "grad_norm": norm,
+            "cost": float(value),
+        }
+    result["peak_rss_mb"] = _peak_rss_mb()
+    return result
+
+
+def worker_mujoco(args):
+    """MuJoCo (C): one thread (mj_step with nstep) and two threads (each its own MjData)."""
+    import threading
+
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(MJCF))
+    model.opt.timestep = args.dt
+    n = int(round(args.seconds / args.dt))
+    data = mujoco.MjData(model)
+
+    def single():
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_step(model, data, nstep=n)
+
+    t = _timed(single, args.repeats)
+    result = {"version": mujoco.__version__, "steps": n, "steps_per_s_1thread": n / t,
+              "contacts_at_end": int(data.ncon), "hip_height_end": float(data.qpos[1])}
+
+    datas = [mujoco.MjData(model) for _ in range(2)]
+
+    def run(d):  # mj_step releases the GIL, so two Python threads step in parallel
+        mujoco.mj_resetData(model, d)
+        mujoco.mj_step(model, d, nstep=n)
+
+    def two():
+        threads = [threading.Thread(target=run, args=(d,)) for d in datas]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+
+    t = _timed(two, args.repeats)
+    result["env_steps_per_s_2threads"] = 2 * n / t
+    return result
+
+
+def worker_mjx(args):
+    """MJX on CPU: one scene (scan of mjx.step) and a vmapped batch, float32."""
+    import jax
+    import jax.numpy as jnp
+    import mujoco
+    from mujoco import mjx
+
+    model = mujoco.MjModel.from_xml_path(str(MJCF))
+    model.opt.timestep = args.dt
+    mx = mjx.put_model(model)
+    d0 = mjx.put_data(model, mujoco.MjData(model))
+    n = int(round(args.mjx_seconds / args.dt))
+
+    def roll(d):
+        return jax.lax.scan(lambda d, _: (mjx.step(mx, d), None), d, None, length=n)[0].qpos
+
+    compiled, compile_s = _compile(jax, roll, d0)
+    t = _timed(lambda: compiled(d0).block_until_ready(), args.repeats)
+    result = {"steps": n, "steps_per_s": n / t, "compile_s": compile_s}
+    batch = args.mjx_batch
+    noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, model.nv))
+    ds = jax.vmap(lambda e: d0.replace(qvel=d0.qvel + e))(noise)
+    nb = max(1, n // 10)
+
+    def roll_batch(ds):
+        return jax.vmap(lambda d: jax.lax.scan(lambda d, _: (mjx.step(mx, d), None), d, None,
+                                               length=nb)[0].qpos)(ds)
+
+    compiled, compile_s = _compile(jax, roll_batch, ds)
+    t = _timed(lambda: compiled(ds).block_until_ready(), max(1, args.repeats // 2))
+    result.update(batch=batch, batch_steps=nb, batch_env_steps_per_s=batch * nb / t,
+                  batch_compile_s=compile_s)
+    del jnp
+    return result
+
+
+WORKERS = {"forward": worker_forward, "gradient": worker_gradient, "mujoco": worker_mujoco,
+           "mjx": worker_mjx}
+
+
+# ------------------------------------------------------------------------------------------
+# Driver
+# ------------------------------------------------------------------------------------------
+
+
+def _spawn(kind, args, extra=()):
+    cmd = [sys.executable, __file__, "--worker", kind, "--seconds", str(args.seconds),
+           "--batch-seconds", str(args.batch_seconds), "--repeats", str(args.repeats),
+           "--batches", *map(str, args.batches), "--dt", str(args.dt),
+           "--mjx-seconds", str(args.mjx_seconds), "--mjx-batch", str(args.mjx_batch), *extra]
+    env = dict(os.environ)
+    if kind in ("mujoco",):
+        env.pop("XLA_FLAGS", None)
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env,
+                              timeout=args.worker_timeout)
+    except subprocess.TimeoutExpired:
+        return {"error": f"timed out after {args.worker_timeout:g} s"}
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        lines = [ln for ln in (proc.stderr or proc.stdout).strip().splitlines()
+                 if "import warp" not in ln and "import mujoco_warp" not in ln]
+        return {"error": " | ".join(lines[-3:])}
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    out["worker_wall_s"] = wall
+    return out
+
+
+def _have(module):
+    import importlib.util
+
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def _fmt(x, digits=3):
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    if x != x:  # nan
+        return "nan"
+    if abs(x) >= 1e4:
+        return f"{x:,.0f}"
+    return f"{x:.{digits}g}"
+
+
+def _table(results, args):
+    rows = []  # (measurement, value, unit, ratio, target)
+    mj = results.get("mujoco", {})
+    mj1 = mj.get("steps_per_s_1thread")
+    mj2 = mj.get("env_steps_per_s_2threads")
+
+    def ratio(x, ref):
+        return f"{x / ref:.2f}x" if (x and ref) else "-"
+
+    for dtype in args.dtypes:
+        f = results.get(f"forward_{dtype}", {})
+        g = results.get(f"gradient_{dtype}", {})
+        if "error" in f:
+            rows.append((f"[{dtype}] forward worker failed", f["error"], "", "", ""))
+        else:
+            sps = f.get("rollout_steps_per_s")
+            rows += [
+                (f"[{dtype}] rollout {args.seconds:g} s, final state", sps, "steps/s",
+                 ratio(sps, mj1) + " MuJoCo-C 1 thr", ">= 1.0x (aim 2x)"),
+                (f"[{dtype}] rollout real-time factor", f.get("rollout_rtf"), "x real time",
+                 "", ""),
+                (f"[{dtype}] rollout {args.seconds:g} s, trajectory recorded",
+                 f.get("trajectory_steps_per_s"), "steps/s",
+                 ratio(f.get("trajectory_steps_per_s"), mj1) + " MuJoCo-C 1 thr", ""),
+            ]
+            for b in args.batches:
+                v = f.get(f"batch{b}_env_steps_per_s")
+                rows.append((f"[{dtype}] vmap batch {b}, {args.batch_seconds:g} s", v,
+                             "env-steps/s", ratio(v, mj2) + " MuJoCo-C 2 thr",
+                             ">= 5x" if b == 1024 else ""))
+            rows += [
+                (f"[{dtype}] compile: rollout", f.get("compile_rollout_s"), "s", "", "< 15 s"),
+                (f"[{dtype}] compile: rollout + trajectory", f.get("compile_trajectory_s"),
+                 "s", "", ""),
+                (f"[{dtype}] compile: vmap batch {args.batches[-1]}",
+                 f.get(f"batch{args.batches[-1]}_compile_s"), "s", "", ""),
+            ]
+            flops, gf = f.get("flops_per_step"), f.get("matmul_gflops")
+            ceiling = gf * 1e9 / flops if flops and gf else None
+            rows += [
+                (f"[{dtype}] XLA FLOPs per step", flops, "FLOP", "", ""),
+                (f"[{dtype}] matmul 1024^2 (this machine)", gf, "GFLOP/s", "", ""),
+                (f"[{dtype}] arithmetic ceiling", ceiling, "steps/s",
+                 f"{sps / ceiling:.1%} of ceiling" if (sps and ceiling) else "-", ""),
+            ]
+        if "error" in g:
+            rows.append((f"[{dtype}] gradient worker failed", g["error"], "", "", ""))
+        else:
+            for start in ("walking", "standing"):
+                s = g.get(start, {})
+                rows += [
+                    (f"[{dtype}] grad {args.seconds:g} s ({start}): forward", s.get("forward_s"),
+                     "s", "", ""),
+                    (f"[{dtype}] grad {args.seconds:g} s ({start}): value_and_grad",
+                     s.get("gradient_s"), "s", f"{s.get('ratio', float('nan')):.2f}x forward",
+                     "<= 4x"),
+                    (f"[{dtype}] grad ({start}): finite, |grad|",
+                     f"{s.get('finite')}, {_fmt(s.get('grad_norm'))}", "", "", "finite"),
+                    (f"[{dtype}] grad ({start}): XLA peak buffers", s.get("xla_peak_mb"), "MB",
+                     "", "< 2048 MB"),
+                    (f"[{dtype}] compile: gradient ({start})", s.get("compile_gradient_s"), "s",
+                     "", "< 30 s"),
+                ]
+            rows.append((f"[{dtype}] gradient worker peak RSS", g.get("peak_rss_mb"), "MB", "",
+                         "< 2048 MB"))
+    if "skipped" in mj:
+        rows.append(("MuJoCo (C)", mj["skipped"], "", "", ""))
+    elif "error" in mj:
+        rows.append(("MuJoCo (C) failed", mj["error"], "", "", ""))
+    else:
+        rows += [
+            (f"MuJoCo {mj.get('version')} (C), 1 thread, {args.seconds:g} s", mj1, "steps/s",
+             "1.00x", ""),
+            ("MuJoCo (C), 2 threads", mj2, "env-steps/s", ratio(mj2, mj1) + " 1 thr", ""),
+        ]
+    mx = results.get("mjx", {})
+    if "skipped" in mx:
+        rows.append(("MJX (CPU)", mx["skipped"], "", "", ""))
+    elif "error" in mx:
+        rows.append(("MJX failed", mx["error"], "", "", ""))
+    elif mx:
+        rows += [
+            (f"MJX (CPU, float32), 1 scene, {mx['steps']} steps", mx.get("steps_per_s"),
+             "steps/s", ratio(mx.get("steps_per_s"), mj1) + " MuJoCo-C 1 thr", ""),
+            (f"MJX (CPU), vmap batch {mx.get('batch')}, {mx.get('batch_steps')} steps",
+             mx.get("batch_env_steps_per_s"), "env-steps/s",
+             ratio(mx.get("batch_env_steps_per_s"), mj2) + " MuJoCo-C 2 thr", ""),
+            ("MJX compile: 1 scene / batch",
+             f"{_fmt(mx.get('compile_s'))} / {_fmt(mx.get('batch_compile_s'))}", "s", "", ""),
+        ]
+    widths = [max(len(_fmt(r[i])) for r in rows) for i in range(5)]
+    head = ("measurement", "value", "unit", "ratio", "target")
+    widths = [max(w, len(h)) for w, h in zip(widths, head)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(head, widths)),
+             "  ".join("-" * w for w in widths)]
+    for r in rows:
+        cells = [_fmt(c) for c in r]
+        lines.append("  ".join(c.rjust(w) if i == 1 else c.ljust(w)
+                               for i, (c, w) in enumerate(zip(cells, widths))))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0, help="single rollout length [s]")
+    parser.add_argument("--batch-seconds", type=float, default=1.0, help="batched rollouts [s]")
+    parser.add_argument("--batches", type=int, nargs="+", default=[16, 128, 1024])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--dtypes", nargs="+", default=["float32", "float64"])
+    parser.add_argument("--dt", type=float, default=None, help="MuJoCo timestep (default: ours)")
+    parser.add_argument("--mjx-seconds", type=float, default=1.0)
+    parser.add_argument("--mjx-batch", type=int, default=1024)
+    parser.add_argument("--worker-timeout", type=float, default=1800.0,
+                        help="seconds before a worker process is abandoned")
+    parser.add_argument("--skip-mujoco", action="store_true")
+    parser.add_argument("--skip-mjx", action="store_true")
+    parser.add_argument("--skip-gradient", action="store_true")
+    parser.add_argument("--quick", action="store_true",
+                        help="2 s rollouts, 0.2 s batches, 3 repeats (a smoke run)")
+    parser.add_argument("--json", default=None, help="also write all numbers to this file")
+    parser.add_argument("--worker", choices=sorted(WORKERS), help=argparse.SUPPRESS)
+    parser.add_argument("--dtype", default="float64", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.seconds, args.batch_seconds, args.repeats = 2.0, 0.2, 3
+        args.mjx_seconds = 0.2
+    if args.dt is None:
+        from sbbw_jax.params import Config
+
+        args.dt = Config().dt
+    if args.worker:
+        print(json.dumps(WORKERS[args.worker](args)))
+        return
+
+    results = {"machine": {"loadavg_start": os.getloadavg()}}
+    for dtype in args.dtypes:
+        print(f"running forward ({dtype}) ...", file=sys.stderr, flush=True)
+        results[f"forward_{dtype}"] = _spawn("forward", args, ("--dtype", dtype))
+        if not args.skip_gradient:
+            print(f"running gradient ({dtype}) ...", file=sys.stderr, flush=True)
+            results[f"gradient_{dtype}"] = _spawn("gradient", args, ("--dtype", dtype))
+    if args.skip_mujoco:
+        results["mujoco"] = {"skipped": "skipped (--skip-mujoco)"}
+    elif not _have("mujoco"):
+        results["mujoco"] = {"skipped": "skipped: mujoco not installed "
+                                        "(pip install -e '.[bench]')"}
+    else:
+        print("running MuJoCo (C) ...", file=sys.stderr, flush=True)
+        results["mujoco"] = _spawn("mujoco", args)
+    if args.skip_mujoco or args.skip_mjx:
+        results["mjx"] = {"skipped": "skipped (--skip-mjx)"}
+    elif not (_have("mujoco") and _have("mujoco.mjx")):
+        results["mjx"] = {"skipped": "skipped: mujoco-mjx not installed "
+                                     "(pip install -e '.[bench]')"}
+    else:
+        print("running MJX (CPU) ...", file=sys.stderr, flush=True)
+        results["mjx"] = _spawn("mjx", args)
+    load = os.getloadavg()
+    results["machine"].update(cpu_count=os.cpu_count(), loadavg_end=load)
+    print(f"sbbw_jax benchmark: {os.cpu_count()} CPU cores, dt = {args.dt * 1e3:g} ms, "
+          f"median of {args.repeats}; load average at the end {load[0]:.1f} (timings are only "
+          f"comparable on an otherwise idle machine)")
+    print(_table(results, args))
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(results, indent=2))
+
+
+if __name__ == "__main__":
+    main()

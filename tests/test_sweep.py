@@ -1,0 +1,183 @@
+"""Batched sweeps: grid construction, in-JAX summaries against `gait_metrics`, config files,
+output tables, and sharding over two forced host devices (identical to the unsharded run)."""
+
+import io
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import equinox as eqx
+import numpy as np
+import pytest
+
+import sbbw_jax as sj
+from sbbw_jax import sweep
+from sbbw_jax.cli import push_drive
+from sbbw_jax.metrics import gait_metrics
+
+# Same grid, length and window as tests/test_cli.py's sweep run, so one compile serves both.
+SECONDS, WINDOW = 0.6, 0.2
+LESIONED = ["none", "weak_i2"]
+
+
+@pytest.fixture(scope="module")
+def lesion_result(params):
+    stream = io.StringIO()
+    result = sweep.run_sweep(params, [sweep.lesion_axis(LESIONED)], SECONDS, window_s=WINDOW,
+                             stream=stream)
+    return result, stream.getvalue()
+
+
+def test_grid_members_set_and_scale_the_named_leaves(params):
+    axes = [*sweep.speed_axes((1.0, 1.3), (0.9, 1.2)), sweep.lesion_axis(["none", "weak_i2"])]
+    members = sweep.grid_members(params, axes)
+    assert sweep.grid_size(axes) == 8 and members.push_newtons.shape == (8,)
+    rows = sweep.grid_rows(axes)
+    assert rows[0] == {"f_pg": "1", "eta_pg": "0.9", "lesion": "none"}
+    assert rows[-1] == {"f_pg": "1.3", "eta_pg": "1.2", "lesion": "weak_i2"}
+    np.testing.assert_array_equal(members.params.pattern.frequency, [1.0] * 4 + [1.3] * 4)
+    np.testing.assert_array_equal(members.params.pattern.intensity, [0.9, 0.9, 1.2, 1.2] * 2)
+    np.testing.assert_array_equal(members.params.cerebellum.i2[:, 0], [100.0, 30.0] * 4)
+    # Untouched leaves are the base's in every member.
+    np.testing.assert_array_equal(members.params.cerebellum.gk, np.tile(params.cerebellum.gk,
+                                                                        (8, 1)))
+
+
+def test_lesions_and_sensitivity_match_the_paper(params):
+    members = sweep.grid_members(params, [sweep.lesion_axis()])
+    p = members.params
+    np.testing.assert_array_equal(p.cerebellum.gk, [[3, 30], [0, 30], [3, 9], [3, 30], [3, 30]])
+    np.testing.assert_allclose(p.cerebellum.i2[:, 1], [100, 100, 100, 30, 100])
+    assert np.all(np.asarray(p.reflex.weights[4]) == 0)
+    assert np.array_equal(p.reflex.weights[0], params.reflex.weights)
+    axis = sweep.sensitivity_axis()
+    assert axis.labels[:3] == ("nominal", "gk1 x0.7", "gk1 x1.3") and len(axis) == 9
+    f2 = sweep.grid_members(params, [axis]).params.cerebellum.f2
+    np.testing.assert_allclose(f2[5], 0.7 * np.asarray(params.cerebellum.f2))  # "F2 x0.7"
+    np.testing.assert_allclose(f2[1], params.cerebellum.f2)
+
+
+def test_push_schedule_equals_the_walk_push(params):
+    drive = push_drive(params, 3.0, 70.0, (3 + 0.25) / 1.3)
+    schedule = sweep.push_schedule(params, 6000, 70.0, 0.25)
+    np.testing.assert_array_equal(schedule, drive.push_force)
+
+
+def test_summaries_match_gait_metrics_of_single_rollouts(params, lesion_result):
+    result, progress = lesion_result
+    assert "chunk 1/1, 2/2 runs" in progress
+    assert [r["lesion"] for r in result.rows] == LESIONED
+    weak = eqx.tree_at(lambda p: p.cerebellum.i2, params, 0.3 * params.cerebellum.i2)
+    for row, p in zip(result.rows, (params, weak), strict=True):
+        trajectory = sj.simulate(p, sj.initial_state(p), SECONDS)
+        m = gait_metrics(trajectory, p)
+        assert row["fell"] == m["fell"]
+        assert row["distance_m"] == pytest.approx(m["distance_m"], abs=1e-9)
+        assert row["max_abs_trunk_pitch_deg"] == pytest.approx(m["max_abs_trunk_pitch_deg"],
+                                                               abs=1e-9)
+        if m["fell"]:
+            assert row["fall_time_s"] == pytest.approx(m["fall_time_s"])
+            assert row["speed_mps"] is None
+        else:
+            com = np.asarray(trajectory.com[:, 0])
+            n = len(com) - int(round(WINDOW / p.config.dt))
+            assert row["speed_mps"] == pytest.approx((com[-1] - com[n]) / WINDOW)
+    assert result.rows[0]["status"] == "ok" and result.rows[1]["status"] == "fell"
+
+
+def test_table_and_json_outputs(lesion_result, tmp_path):
+    result, _ = lesion_result
+    sweep.write_table(result, tmp_path / "s.csv")
+    lines = (tmp_path / "s.csv").read_text().splitlines()
+    assert lines[0] == "lesion," + ",".join(sweep.SUMMARY_FIELDS)
+    assert lines[1].startswith("none,") and len(lines) == 3
+    sweep.write_json(result, tmp_path / "s.json", note="x")
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert data["settings"]["note"] == "x" and data["axes"][0]["mode"] == "scale"
+    assert data["rows"] == result.rows
+    assert result.grid("fell").shape == (2,)
+
+
+def test_config_files_build_axes(tmp_path):
+    path = tmp_path / "sweep.json"
+    path.write_text(json.dumps({"seconds": 3, "params": "p.json", "axes": [
+        {"param": "pattern.frequency", "values": [1.1, 1.3], "name": "f"},
+        {"param": "cerebellum.gk[1]", "scale": [0.7, 1.3]},
+        {"push_newtons": [-75, 70]}, {"push_phase": [0, 0.5]},
+        {"lesion": ["none", "no_reflex"]}, {"sensitivity": ["gk2", "I2"], "scales": [0.5]}]}))
+    config = sweep.load_config(path)
+    assert config["seconds"] == 3 and config["params"] == str(tmp_path / "p.json")
+    assert [a.name for a in config["axes"]] == ["f", "cerebellum.gk[1]_scale", "push_newtons",
+                                                "push_phase", "lesion", "sensitivity"]
+    assert config["axes"][5].labels == ("nominal", "gk2 x0.5", "I2 x0.5")
+    path.write_text(json.dumps({"grid": "lesion"}))
+    assert sweep.load_config(path)["axes"][0].labels == tuple(sweep.LESIONS)
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"grid": "speed", "axes": []}, "exactly one of grid"),
+    ({"grid": "fast"}, "grid: must be one of"),
+    ({"axes": [{"param": "pattern.frequency"}]}, "exactly one of values or scale"),
+    ({"axes": [{"param": "x", "values": [1], "step": 2}]}, "axes[0].step: unknown field"),
+    ({"axes": [{"push_phase": [1.5]}]}, "push phases must be in [0, 1)"),
+    ({"axes": [{"lesion": ["none"]}, {"param": "a", "values": ["b"]}]},
+     "axes[1].values: expected a non-empty list of numbers"),
+    ({"seconds": 1, "axes": [{"param": "a.b[", "values": [1]}]}, "target 'a.b['"),
+    ({"grid": "speed", "speed": 1}, "speed: unknown field"),
+])
+def test_bad_config_files_name_the_field(tmp_path, data, message):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ValueError) as error:
+        sweep.load_config(path)
+    assert message in str(error.value)
+
+
+def test_bad_targets_are_reported(params):
+    with pytest.raises(ValueError, match="'cerebellum' is a group"):
+        sweep.check_targets(params, [sweep.param_axis("cerebellum", [1.0])])
+    with pytest.raises(ValueError, match=r"index \[2\] of 'cerebellum.gk\[2\]' out of range"):
+        sweep.check_targets(params, [sweep.param_axis("cerebellum.gk[2]", [1.0])])
+    with pytest.raises(ValueError, match="between 1 and"):
+        sweep.run_sweep(params, [sweep.lesion_axis()], 0.1, devices=99)
+
+
+SHARDED = textwrap.dedent("""
+    import os
+    os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+    import jax
+    jax.config.update("jax_enable_x64", True)
+    import numpy as np
+    import sbbw_jax as sj
+    from sbbw_jax import sweep
+    assert len(jax.devices()) == 2, jax.devices()
+    params = sj.paper_params()
+    axes = [sweep.lesion_axis(["none", "weak_trunk_loop", "weak_i2"])]
+    kw = dict(window_s=0.05, chunk_size=3, progress=False)  # sharded: 4, one padded member
+    plain = sweep.run_sweep(params, axes, 0.1, **kw)
+    compiled, seen = sweep._summarize_batch, []
+    def spy(members, *args):  # records how each chunk's outputs are laid out
+        out = compiled(members, *args)
+        seen.append(len(out.distance_m.sharding.device_set))
+        return out
+    sweep._summarize_batch = spy
+    sharded = sweep.run_sweep(params, axes, 0.1, devices=2, **kw)
+    print("DEVICES", seen[0],
+          sharded.settings["devices"], plain.settings["devices"],
+          sharded.settings["chunk_size"])
+    for name in sweep.SUMMARY_FIELDS:
+        assert np.array_equal(plain.summary[name], sharded.summary[name], equal_nan=True), name
+    assert plain.rows == sharded.rows
+    print("IDENTICAL")
+""")
+
+
+def test_sharded_sweep_equals_unsharded_on_two_host_devices():
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+    env["JAX_PLATFORMS"] = "cpu"
+    run = subprocess.run([sys.executable, "-c", SHARDED], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "DEVICES 2 2 1 4" in run.stdout and "IDENTICAL" in run.stdout
