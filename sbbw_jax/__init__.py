@@ -5,6 +5,9 @@ from importlib.metadata import PackageNotFoundError, version
 from .dynamics import ContinuousState as ContinuousState
 from .dynamics import vector_field as vector_field
 from .metrics import gait_metrics as gait_metrics
+from .param_io import load_params as load_params
+from .param_io import save_params as save_params
+from .param_io import shipped_sets as shipped_sets
 from .params import Config as Config
 from .params import ModelParams as ModelParams
 from .params import paper_params as paper_params

@@ -10,6 +10,7 @@ dimension such as `K` may take any size, the same within its group), so the form
 """
 
 import dataclasses
+import importlib.resources
 import json
 import math
 import os
@@ -152,10 +153,19 @@ def _from_json(module_type, data, config: Config, where: str):
     return module_type(**values)
 
 
+def shipped_sets() -> list[str]:
+    """Names of the parameter sets shipped in `sbbw_jax/data/params/` (e.g. "walk")."""
+    folder = importlib.resources.files("sbbw_jax") / "data" / "params"
+    if not folder.is_dir():
+        return []
+    return sorted(f.name[:-5] for f in folder.iterdir() if f.name.endswith(".json"))
+
+
 def load_params(path: str | os.PathLike, config: Config | None = None) -> ModelParams:
-    """Read a parameter file written by `save_params`.
+    """Read a parameter file written by `save_params`, or a shipped set by name.
 
     **Arguments:**
+    - `path`: a file path, or the name of a shipped set (`shipped_sets()`, e.g. "walk").
     - `config`: a `Config` to use instead of the file's `config` section (which is then
       optional).
 
@@ -166,6 +176,8 @@ def load_params(path: str | os.PathLike, config: Config | None = None) -> ModelP
     its range (`validate.check_params`: masses, inertias, stiffnesses > 0, dampings >= 0, delays
     within `config.max_delay`, dt within its stability bound, ...).
     """
+    if str(path) in shipped_sets():
+        path = importlib.resources.files("sbbw_jax") / "data" / "params" / f"{path}.json"
     with open(path) as f:
         try:
             data = json.load(f)
