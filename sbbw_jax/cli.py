@@ -1,6 +1,7 @@
 """Command line: `sbbw <verb> ...` (also `python -m sbbw_jax <verb> ...`).
 
-Verbs: `walk` runs one rollout and writes its metrics, figures and trajectory; `sweep` runs a
+Verbs: `walk` runs one rollout and writes its metrics, figures and trajectory; `fit` runs a
+fitting config; `sweep` runs a
 batched grid (speed, push, sensitivity, lesion or any parameters) into a table and a map;
 `reproduce` runs the paper's experiments (`experiments/run_all.py`); `bench` runs
 `experiments/benchmark.py`. Each verb runs with no arguments on the shipped parameters.
@@ -18,8 +19,8 @@ import numpy as np
 
 from . import __version__, plotting, sweep
 from .metrics import gait_metrics, trajectory_to_numpy
-from .param_io import load_params
-from .params import ModelParams, paper_params, with_config
+from .param_io import default_params, load_params
+from .params import ModelParams, with_config
 from .simulate import n_steps_for, simulate
 from .state import initial_state
 from .step import Drive
@@ -117,6 +118,7 @@ MAIN_EPILOG = """\
 examples:
   sbbw walk --seconds 5 --out sbbw_out     one rollout: metrics, figures, animation
   sbbw sweep --grid lesion --seconds 3     a batched grid: table and map
+  sbbw fit --smoke --out fit_check         a fitting config (shipped example)
   sbbw reproduce                           the paper's experiments (source tree)
   sbbw bench                               timings (source tree)
 Run `sbbw VERB --help` for each verb's options and examples.
@@ -183,7 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--f-pg", type=_positive, help="pattern-generator frequency f_PG [Hz]")
     walk.add_argument("--eta-pg", type=float, help="pattern-generator intensity eta_PG")
     walk.add_argument("--params", type=Path, metavar="FILE",
-                      help="parameter file (sbbw_jax.param_io format; default: paper values)")
+                      help="parameter file or shipped set name (default: the shipped \"walk\" set; \"paper\" for the printed values)")
     walk.add_argument("--push-newtons", type=float, default=0.0,
                       help="horizontal push at the trunk COM [N], forward positive (default 0)")
     walk.add_argument("--push-phase", type=_fraction, default=0.0,
@@ -232,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--kind", choices=("walking", "standing"),
                     help="initial condition (default walking)")
     sw.add_argument("--params", type=Path, metavar="FILE",
-                    help="base parameter file (default: paper values)")
+                    help="base parameter file or set name (default: the shipped \"walk\" set; \"paper\" for the printed values)")
     sw.add_argument("--smooth", action="store_true", help="smooth thresholds (hard=False)")
     sw.add_argument("--chunk-size", type=_positive_int,
                     help="members per compiled call (default: all, at most 64)")
@@ -246,11 +248,52 @@ def build_parser() -> argparse.ArgumentParser:
                     help="output directory (default sbbw_sweep)")
     sw.set_defaults(run=lambda args: _sweep(args, sw))
 
+    fitting = verbs.add_parser(
+        "fit", help="run a fitting config (JSON): gradient, CMA-ES or both",
+        description="Fit the parameters a config names against its cost terms, with "
+                    "checkpoints, a JSON-lines log and progress (sbbw_jax.fit_config).",
+        epilog=FIT_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    fitting.add_argument("--config", type=Path, metavar="FILE",
+                         help="fitting config (default: the shipped example, "
+                              "sbbw_jax/data/fit_default.json)")
+    fitting.add_argument("--out", type=Path, default=Path("sbbw_fit"),
+                         help="output directory (default sbbw_fit)")
+    fitting.add_argument("--resume", action="store_true",
+                         help="continue from the last checkpoint in OUT")
+    fitting.add_argument("--smoke", action="store_true",
+                         help="2 iterations at a 0.1 s horizon: check that the config runs")
+    fitting.set_defaults(run=_fit)
+
     _add_script_verb(verbs, "reproduce", "run_all.py",
                      "run the paper's experiments (experiments/run_all.py)", REPRODUCE_EPILOG)
     _add_script_verb(verbs, "bench", "benchmark.py",
                      "run the benchmark (experiments/benchmark.py)", BENCH_EPILOG)
     return parser
+
+
+FIT_EPILOG = """\
+example:
+  sbbw fit --smoke --out fit_check
+  sbbw fit --config my_fit.json --out my_fit
+  sbbw fit --config my_fit.json --out my_fit --resume     # after an interruption
+
+writes to OUT, per method: <method>_best_params.json (use with --params), <method>_changes.txt
+and .json (every value that moved), <method>_history.json, and checkpoints and a log in
+<method>/. The config format is described in sbbw_jax/fit_config.py.
+"""
+
+
+def _fit(args) -> int:
+    from . import fit_config
+
+    path = args.config or fit_config.default_config_path()
+    config = fit_config.load_config(path)
+    results = fit_config.run_config(config, str(args.out), resume=args.resume,
+                                    smoke=args.smoke)
+    for name, result in results.items():
+        print(f"{name}: best cost {result.best_cost:.6g}, {len(result.changes)} values "
+              f"changed; wrote {args.out}/{name}_best_params.json")
+    return 0
 
 
 def push_drive(params: ModelParams, seconds: float, newtons: float, start: float) -> Drive:
@@ -265,7 +308,7 @@ def push_drive(params: ModelParams, seconds: float, newtons: float, start: float
 
 def _load(path, smooth: bool, parser: argparse.ArgumentParser, flag: str = "--params"):
     try:
-        params = load_params(path) if path else paper_params()
+        params = load_params(path) if path else default_params()
     except (OSError, ValueError) as e:
         parser.error(f"{flag} {path}: {e}")
     return with_config(params, hard=False) if smooth else params

@@ -49,3 +49,20 @@ def activation_derivative(muscles: MuscleParams, filter_state: Float[Array, "2 2
     """
     first, second = filter_state
     return muscles.rho * jnp.stack([command - first, first - second])
+
+
+def isometric_activation(muscles: MuscleParams, muscle: int, torque: float) -> float:
+    """Activation [m] at which one muscle, at its rest length and still, exerts `torque` [N m]
+    about its main joint (largest moment arm): the inverse of the isometric tension law
+    F = K_a (alpha act + beta min(gamma act, 1)) act. Host-side (NumPy) helper for calibration.
+    """
+    import numpy as np
+
+    arm = float(np.abs(np.asarray(muscles.moment_arms)[:, muscle]).max())
+    k_a = float(muscles.active_ratio * muscles.k_pass[muscle])
+    alpha, beta, gamma = float(muscles.alpha), float(muscles.beta), float(muscles.gamma)
+    force = torque / arm
+    act = np.sqrt(force / (k_a * (alpha + beta * gamma)))  # while gamma act <= 1
+    if gamma * act > 1:  # saturated: alpha act^2 + beta act = F / K_a
+        act = (-beta + np.sqrt(beta**2 + 4 * alpha * force / k_a)) / (2 * alpha)
+    return float(act)

@@ -20,7 +20,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from .params import Config, ModelParams
+from .params import Config, ModelParams, paper_params
 from .validate import check_params
 
 FORMAT = "sbbw_jax.params/1"
@@ -161,11 +161,17 @@ def shipped_sets() -> list[str]:
     return sorted(f.name[:-5] for f in folder.iterdir() if f.name.endswith(".json"))
 
 
+def default_params() -> ModelParams:
+    """The shipped calibrated walking set "walk" if the package has one, else `paper_params()`."""
+    return load_params("walk") if "walk" in shipped_sets() else paper_params()
+
+
 def load_params(path: str | os.PathLike, config: Config | None = None) -> ModelParams:
     """Read a parameter file written by `save_params`, or a shipped set by name.
 
     **Arguments:**
-    - `path`: a file path, or the name of a shipped set (`shipped_sets()`, e.g. "walk").
+    - `path`: a file path, the name of a shipped set (`shipped_sets()`, e.g. "walk"), or
+      "paper" for `paper_params()`.
     - `config`: a `Config` to use instead of the file's `config` section (which is then
       optional).
 
@@ -176,6 +182,8 @@ def load_params(path: str | os.PathLike, config: Config | None = None) -> ModelP
     its range (`validate.check_params`: masses, inertias, stiffnesses > 0, dampings >= 0, delays
     within `config.max_delay`, dt within its stability bound, ...).
     """
+    if str(path) == "paper":
+        return paper_params(config)
     if str(path) in shipped_sets():
         path = importlib.resources.files("sbbw_jax") / "data" / "params" / f"{path}.json"
     with open(path) as f:

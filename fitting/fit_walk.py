@@ -1,0 +1,203 @@
+"""Calibrate a walking gait from the paper's parameters and ship it as `walk.json`.
+
+Stages (see docs/notes/2026-12-12-calibration.md for why):
+
+0. Rescale the synergy W_PG so each printed pulse gives a physiological isometric peak torque
+   (`PULSE_TORQUES`): the printed commands make the muscles 2-17x too strong (SPEC 3a).
+   Start from a planted stance foot (`speed_mode="planted"`), a small tonic co-activation.
+1. CMA-ES, 5 s horizon: a step-gated, speed-capped objective (`stepping`): distance counts
+   only while backed by alternating foot strikes (0.55 m each) and up to 1.2 m/s, plus survival
+   time; penalties on trunk pitch, flight, stop torques, toe-only loading, torque above
+   human limits.
+2. CMA-ES, 10 s horizon, from stage 1's best: gait quality (`gait`): speed 1.21 m/s, stance
+   0.59, total double support 0.18, trunk within 10 deg, heel loading, torque and ground-force
+   limits, stride-to-stride regularity.
+
+Every generation is one vmapped batch (`sbbw_jax.fit.fit_cmaes`), checkpointed, resumable
+(`--resume`), with progress and a JSON-lines log. Writes `OUT/walk.json`, `OUT/changes.txt`
+(every value that moved from the paper's), `OUT/history.json`; with `--ship` also copies the set
+into the package (`sbbw_jax/data/params/walk.json`).
+
+Usage: python fitting/fit_walk.py [--out fitting/out/walk] [--stage1 100] [--stage2 120]
+                                  [--resume] [--ship] [--smoke]
+"""
+
+import argparse
+import json
+import pathlib
+import shutil
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import sbbw_jax
+from sbbw_jax import fit
+from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, RET, SO, TA, THR, VA
+from sbbw_jax.muscles import isometric_activation
+
+# Stage 0: physiological peak torque [N m] of each pulse's muscle (Winter 1991 scale).
+PULSE_TORQUES = {(GM, LOA): 60, (IP, REG): 30, (VA, REG): 40, (TA, REG): 10, (VA, THR): 20,
+                 (SO, THR): 100, (IP, RET): 40, (BFS, RET): 20, (TA, RET): 8, (GC, THR): 2}
+START_TONIC = {IP: 0.02, GM: 0.02, VA: 0.02, TA: 0.02, SO: 0.02}  # m
+SPEED = 1.21  # m/s (P3)
+BODY_WEIGHT = 786.4  # N
+
+
+def starting_params():
+    """Stage 0: the paper's model with W_PG rescaled to physiological torques."""
+    params = sbbw_jax.with_config(sbbw_jax.paper_params(), speed_mode="planted")
+    eta = float(params.pattern.intensity)
+    synergy = np.zeros((9, 4))
+    for (muscle, pulse), torque in PULSE_TORQUES.items():
+        synergy[muscle, pulse] = isometric_activation(params.muscles, muscle, torque) / eta
+    tonic = np.zeros(9)
+    tonic[list(START_TONIC)] = list(START_TONIC.values())
+    return eqx.tree_at(lambda p: (p.pattern.synergy, p.motor.tonic), params,
+                       (jnp.asarray(synergy), jnp.asarray(tonic)))
+
+
+def trainables(params):
+    synergy = np.asarray(params.pattern.synergy)
+    phase = np.asarray(params.pattern.phase)
+    tonic_mask = np.zeros(9, bool)
+    tonic_mask[list(START_TONIC)] = True
+    return [
+        fit.Trainable("pattern.synergy", lower=0.0, upper=3 * synergy + 0.05, mask=synergy > 0),
+        fit.Trainable("pattern.phase", lower=phase - 0.08, upper=phase + 0.08),
+        fit.Trainable("pattern.width", lower=0.05, upper=0.35),
+        fit.Trainable("motor.tonic", lower=0.0, upper=0.3, mask=tonic_mask),
+        fit.Trainable("cerebellum.gk", lower=[0.3, 3.0], upper=[30.0, 300.0]),
+        fit.Trainable("cerebellum.f2", lower=0.03, upper=1.0, mask=[False, True]),
+        fit.Trainable("cerebellum.i_a", lower=0.05, upper=5.0, mask=[True, False]),
+        fit.Trainable("cerebellum.reference", lower=0.0, upper=0.4, mask=[True, False]),
+        fit.Trainable("initial.planted_hip_speed", lower=0.6, upper=1.5),
+        fit.Trainable("reflex.threshold", lower=[0.0, 0.2, 0.2], upper=[0.5, 1.2, 1.2]),
+    ]
+
+
+# ---------------------------------------------------------------------------------------
+# Search objectives (hard mode: counts and thresholds are fine for CMA-ES)
+
+def _stance(traj):
+    """Per-foot contact (time, 2) with impact bounces bridged by an 80 ms moving average."""
+    raw = (traj.tactile > 0.5).astype(float)
+    kernel = jnp.ones(160) / 160
+    smooth = jax.vmap(lambda c: jnp.convolve(c, kernel, mode="same"), 1, 1)(raw)
+    return smooth > 0.5
+
+
+def _alternating_strikes(stance, alive):
+    rise = stance[1:] & ~stance[:-1] & alive[1:, None]
+
+    def count(last, r):
+        leg = jnp.where(r[0], 0, jnp.where(r[1], 1, -1))
+        return jnp.where(leg >= 0, leg, last), (leg >= 0) & (leg != last)
+    return jnp.sum(jax.lax.scan(count, jnp.asarray(-1), rise)[1])
+
+
+def _common(traj, params):
+    dt = params.config.dt
+    alive = traj.status == 0
+    n = jnp.sum(alive)
+    w = alive.astype(float)
+    mean = lambda x: jnp.sum(w * x) / jnp.maximum(n, 1)  # noqa: E731
+    stance = _stance(traj)
+    heel = traj.ground_force[:, ::2, 1] > 0
+    toe = traj.ground_force[:, 1::2, 1] > 0
+    torque = jnp.max(jnp.abs(traj.muscle_torque) * w[:, None, None], axis=(0, 1))
+    return dict(
+        alive=alive, n=n, w=w, T=n * dt, stance=stance,
+        strikes=_alternating_strikes(stance, alive),
+        distance=traj.com[jnp.maximum(n - 1, 0), 0] - traj.com[0, 0],
+        stops=mean(jnp.abs(traj.limit_torque).sum(axis=(1, 2))) / 6,
+        toe_only=mean((toe & ~heel).sum(axis=1)) / 2,
+        over=jnp.sum(jax.nn.relu(torque - jnp.asarray([250.0, 150.0, 150.0]))) / 100,
+        mean=mean,
+    )
+
+
+def stepping(traj, params, targets):
+    """Stage 1 cost: -(gated, capped distance + 0.3 survival time) + penalties."""
+    del targets
+    c = _common(traj, params)
+    d_eff = jnp.minimum(jnp.minimum(c["distance"], 1.2 * c["T"]), 0.55 * c["strikes"])
+    speed_err = (c["distance"] / jnp.maximum(c["T"], 0.5) - 1.2) ** 2 * (c["T"] / 3.0)
+    flight = c["mean"](~c["stance"][:, 0] & ~c["stance"][:, 1])
+    return (-(d_eff + 0.3 * c["T"]) + 2.0 * speed_err + 3.0 * c["mean"](traj.q[:, 2] ** 2)
+            + flight + 0.02 * c["stops"] + 0.5 * c["toe_only"] + c["over"])
+
+
+def gait(traj, params, targets):
+    """Stage 2 cost: survival and distance plus the gait-quality targets of P3-P6."""
+    del targets
+    c = _common(traj, params)
+    n_total = traj.t.shape[0]
+    late = (jnp.arange(n_total) > n_total // 2) & c["alive"]
+    wl = late.astype(float)
+    nl = jnp.maximum(wl.sum(), 1.0)
+    late_mean = lambda x: jnp.sum(wl * x) / nl  # noqa: E731
+    d_eff = jnp.minimum(jnp.minimum(c["distance"], SPEED * c["T"]), 0.6 * c["strikes"])
+    speed_err = (late_mean(traj.com_velocity[:, 0]) - SPEED) ** 2 * (wl.sum() / (n_total / 2))
+    stance = jnp.stack([late_mean(c["stance"][:, leg]) for leg in (0, 1)])
+    double = late_mean(c["stance"][:, 0] & c["stance"][:, 1])
+    lean = c["mean"](jax.nn.relu(jnp.abs(traj.q[:, 2]) - 0.17) ** 2)
+    grf = jnp.max(c["w"] * traj.ground_force[:, :, 1].sum(axis=1)) / BODY_WEIGHT
+    lag = int(round(1.0 / 1.3 / params.config.dt))  # one PG period at the nominal f_PG
+    joints = traj.q[:, 3:]
+    regular = jnp.sum((wl[lag:] * late[:-lag])[:, None] * (joints[lag:] - joints[:-lag]) ** 2)
+    regular = regular / nl / 6
+    return (-(d_eff + 0.5 * c["T"]) + 4.0 * speed_err + 40.0 * jnp.sum((stance - 0.59) ** 2)
+            + 10.0 * (double - 0.18) ** 2 + 20.0 * lean + 0.02 * c["stops"] + c["toe_only"]
+            + c["over"] + jax.nn.relu(grf - 1.5) + 2.0 * regular)
+
+
+def run_stage(params, name, term, seconds, generations, out, resume, sigma0):
+    problem = fit.make_problem(params, trainables(params), {name: 1.0},
+                               extra_terms={name: term})
+    result = fit.fit_cmaes(problem, [(seconds, generations)], sigma0=sigma0,
+                           population_size=24, seed=0, checkpoint_dir=str(out / name),
+                           checkpoint_every=5, resume=resume, log_path=str(out / f"{name}.jsonl"))
+    return result
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="fitting/out/walk")
+    parser.add_argument("--stage1", type=int, default=100, help="stage 1 generations")
+    parser.add_argument("--stage2", type=int, default=120, help="stage 2 generations")
+    parser.add_argument("--resume", action="store_true")
+    parser.add_argument("--ship", action="store_true",
+                        help="copy the result to sbbw_jax/data/params/walk.json")
+    parser.add_argument("--smoke", action="store_true", help="a seconds-long check of the script")
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    horizons = (0.2, 0.2) if args.smoke else (5.0, 10.0)
+    if args.smoke:
+        args.stage1 = args.stage2 = 2
+    paper = sbbw_jax.paper_params()
+    start = starting_params()
+    first = run_stage(start, "stepping", stepping, horizons[0], args.stage1, out, args.resume,
+                      sigma0=0.6)
+    second = run_stage(first.best_params, "gait", gait, horizons[1], args.stage2, out,
+                       args.resume, sigma0=0.2)
+    best = second.best_params
+    sbbw_jax.save_params(best, out / "walk.json")
+    changes = fit.changes_between(paper, best, trainables(start))
+    (out / "changes.txt").write_text(
+        "Values moved from paper_params() (stage 0 rescaling and stages 1-2 CMA-ES);\n"
+        "config: speed_mode='planted'.\n\n" + fit.format_changes(changes) + "\n")
+    (out / "history.json").write_text(json.dumps(
+        {"stepping": first.history, "gait": second.history}, indent=1, default=float))
+    print(f"best costs: stepping {first.best_cost:.3f}, gait {second.best_cost:.3f}")
+    if args.ship:
+        target = pathlib.Path(sbbw_jax.__file__).parent / "data" / "params"
+        target.mkdir(exist_ok=True)
+        shutil.copy(out / "walk.json", target / "walk.json")
+        shutil.copy(out / "changes.txt", target / "walk.changes.txt")
+
+
+if __name__ == "__main__":
+    main()
