@@ -243,10 +243,8 @@ def worker_mujoco(args):
     return result
 
 
-def worker_mjx(args):
-    """MJX on CPU: one scene (scan of mjx.step) and a vmapped batch, float32."""
+def _mjx_setup(args):
     import jax
-    import jax.numpy as jnp
     import mujoco
     from mujoco import mjx
 
@@ -254,33 +252,37 @@ def worker_mjx(args):
     model.opt.timestep = args.dt
     mx = mjx.put_model(model)
     d0 = mjx.put_data(model, mujoco.MjData(model))
-    n = int(round(args.mjx_seconds / args.dt))
 
-    def roll(d):
+    def roll(d, n):
         return jax.lax.scan(lambda d, _: (mjx.step(mx, d), None), d, None, length=n)[0].qpos
 
-    compiled, compile_s = _compile(jax, roll, d0)
+    return jax, model, d0, roll
+
+
+def worker_mjx(args):
+    """MJX on CPU, one scene: a jitted scan of mjx.step, float32."""
+    jax, model, d0, roll = _mjx_setup(args)
+    n = int(round(args.mjx_seconds / args.dt))
+    compiled, compile_s = _compile(jax, lambda d: roll(d, n), d0)
     t = _timed(lambda: compiled(d0).block_until_ready(), args.repeats)
-    result = {"steps": n, "steps_per_s": n / t, "compile_s": compile_s}
-    batch = args.mjx_batch
-    noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, model.nv))
+    return {"steps": n, "steps_per_s": n / t, "compile_s": compile_s}
+
+
+def worker_mjx_batch(args):
+    """MJX on CPU, a vmapped batch of `--mjx-batch` scenes (its own process: running it after
+    the single-scene executable in one process deadlocked XLA's CPU runtime here)."""
+    jax, model, d0, roll = _mjx_setup(args)
+    nb = max(1, int(round(args.mjx_seconds / args.dt)) // 10)
+    noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (args.mjx_batch, model.nv))
     ds = jax.vmap(lambda e: d0.replace(qvel=d0.qvel + e))(noise)
-    nb = max(1, n // 10)
-
-    def roll_batch(ds):
-        return jax.vmap(lambda d: jax.lax.scan(lambda d, _: (mjx.step(mx, d), None), d, None,
-                                               length=nb)[0].qpos)(ds)
-
-    compiled, compile_s = _compile(jax, roll_batch, ds)
+    compiled, compile_s = _compile(jax, jax.vmap(lambda d: roll(d, nb)), ds)
     t = _timed(lambda: compiled(ds).block_until_ready(), max(1, args.repeats // 2))
-    result.update(batch=batch, batch_steps=nb, batch_env_steps_per_s=batch * nb / t,
-                  batch_compile_s=compile_s)
-    del jnp
-    return result
+    return {"batch": args.mjx_batch, "batch_steps": nb,
+            "batch_env_steps_per_s": args.mjx_batch * nb / t, "batch_compile_s": compile_s}
 
 
 WORKERS = {"forward": worker_forward, "gradient": worker_gradient, "mujoco": worker_mujoco,
-           "mjx": worker_mjx}
+           "mjx": worker_mjx, "mjx_batch": worker_mjx_batch}
 
 
 # ------------------------------------------------------------------------------------------
@@ -423,6 +425,8 @@ def _table(results, args):
             ("MJX compile: 1 scene / batch",
              f"{_fmt(mx.get('compile_s'))} / {_fmt(mx.get('batch_compile_s'))}", "s", "", ""),
         ]
+        if "batch_error" in mx:
+            rows.append(("MJX batch failed", mx["batch_error"], "", "", ""))
     widths = [max(len(_fmt(r[i])) for r in rows) for i in range(5)]
     head = ("measurement", "value", "unit", "ratio", "target")
     widths = [max(w, len(h)) for w, h in zip(widths, head)]
@@ -490,6 +494,10 @@ def main(argv=None):
     else:
         print("running MJX (CPU) ...", file=sys.stderr, flush=True)
         results["mjx"] = _spawn("mjx", args)
+        if "error" not in results["mjx"]:
+            batch = _spawn("mjx_batch", args)
+            results["mjx"].update(batch if "error" not in batch
+                                  else {"batch_error": batch["error"]})
     load = os.getloadavg()
     results["machine"].update(cpu_count=os.cpu_count(), loadavg_end=load)
     print(f"sbbw_jax benchmark: {os.cpu_count()} CPU cores, dt = {args.dt * 1e3:g} ms, "

@@ -13,7 +13,6 @@ segment. `skeleton` spells out the same geometry joint by joint (for drawing and
 """
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float

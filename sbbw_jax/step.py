@@ -15,7 +15,7 @@ from jaxtyping import Array, Float, Int
 from . import body as body_
 from . import cerebellum, contact, pattern_generator, reflex
 from .constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
-from .delays import push, read
+from .delays import push_if, read_pushed
 from .dynamics import HeldInputs, dynamics
 from .params import ModelParams
 from .solver import linearly_implicit_update
@@ -61,12 +61,14 @@ def _delay_steps(params: ModelParams):
 
 
 def _neural(params: ModelParams, state: ModelState, q, tactile):
-    """Delay lines and the three controllers; returns (new lines, u_alpha, y, diagnostics)."""
+    """The three controllers on the delay lines; returns (the samples to push onto the
+    sensory, cortical and motor lines, u_alpha, y, diagnostics). Reads see each line as if
+    this step's sample were already pushed; the pushes happen once, in `step`."""
     cfg, sm = params.config, params.smoothing
     afferent_steps, efferent_steps, motor_steps, cortical_steps = _delay_steps(params)
-    sensory = push(state.sensory, sensory_sample(q, tactile))
-    afferent = read(sensory, afferent_steps)
-    efferent = read(sensory, efferent_steps)
+    sensory = sensory_sample(q, tactile)
+    afferent = read_pushed(state.sensory, sensory, afferent_steps)
+    efferent = read_pushed(state.sensory, sensory, efferent_steps)
 
     with jax.named_scope("pattern_generator"):
         u_pg = pattern_generator.pulses(params.pattern, sm, cfg.hard, state.plant.phase)
@@ -82,12 +84,13 @@ def _neural(params: ModelParams, state: ModelState, q, tactile):
         y_rate = (y - state.previous_estimate) / cfg.dt
         u_cb = cerebellum.command(params.cerebellum, state.plant.cerebellum, y, y_rate,
                                   afferent[7:])
-        cortical = push(state.cortical, u_cb.ravel())
-        u_desc = cerebellum.descending(params.cerebellum,
-                                       read(cortical, jnp.broadcast_to(cortical_steps, (4,)))
-                                       .reshape(2, 2))
-    motor = push(state.motor, (u_sp + u_desc + u_reflex).ravel())
-    u_alpha = read(motor, motor_steps).reshape(2, 9)
+        cortical = u_cb.ravel()
+        u_desc = cerebellum.descending(
+            params.cerebellum,
+            read_pushed(state.cortical, cortical, jnp.broadcast_to(cortical_steps, (4,)))
+            .reshape(2, 2))
+    motor = (u_sp + u_desc + u_reflex).ravel()
+    u_alpha = read_pushed(state.motor, motor, motor_steps).reshape(2, 9)
     return (sensory, cortical, motor), u_alpha, y, (u_pg, u_cb)
 
 
@@ -120,9 +123,9 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
         tactile = contact.tactile(params.contact, sm, cfg.hard, grf)
 
     if cfg.neural:
-        lines, u_alpha, y, (u_pg, u_cb) = _neural(params, state, q, tactile)
+        samples, u_alpha, y, (u_pg, u_cb) = _neural(params, state, q, tactile)
     else:
-        lines = (state.sensory, state.cortical, state.motor)
+        samples = None
         u_alpha = jnp.zeros((2, 9), q.dtype)
         y, u_pg, u_cb = state.previous_estimate, jnp.zeros((2, 4)), jnp.zeros((2, 2))
     u_alpha = u_alpha + params.motor.tonic + drive.muscle_command
@@ -141,15 +144,20 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
         status = jnp.where(alive & ~finite, STATUS_NONFINITE,
                            jnp.where(fell, STATUS_FELL, state.status)).astype(jnp.int32)
         advance = alive & finite
-        sensory, cortical, motor = lines
-        candidate = ModelState(
-            t=state.t, plant=new_plant, contact=anchors, sensory=sensory, cortical=cortical,
-            motor=motor, previous_estimate=y, initiation=state.initiation, status=status,
+        # The delay lines are pushed one row each, and only when the state advances (a frozen
+        # state keeps them); everything else is selected whole.
+        lines = (state.sensory, state.cortical, state.motor)
+        if samples is not None:
+            lines = tuple(push_if(line, sample, advance) for line, sample in zip(lines, samples))
+        plant, contact_state, previous = jtu.tree_map(
+            lambda new, old: jnp.where(advance, new, old), (new_plant, anchors, y),
+            (plant, state.contact, state.previous_estimate))
+        new_state = ModelState(
+            t=state.t + cfg.dt, plant=plant, contact=contact_state, sensory=lines[0],
+            cortical=lines[1], motor=lines[2], previous_estimate=previous,
+            initiation=state.initiation, status=status,
             fall_time=jnp.where(fell, state.t + cfg.dt, state.fall_time),
         )
-        new_state = jtu.tree_map(lambda new, old: jnp.where(advance, new, old), candidate, state)
-        new_state = eqx.tree_at(lambda s: (s.t, s.status, s.fall_time), new_state,
-                                (state.t + cfg.dt, status, candidate.fall_time))
 
     kin = forces.kinematics
     weights = body_.segment_masses(params.body) / body_.total_mass(params.body)

@@ -1,0 +1,158 @@
+"""The exploratory gait search that produced the shipped `walk` set (2026-12-12).
+
+Two CMA-ES stages in a unit cube of 32 knobs (log scale for the loop gains), population 24,
+hard mode, each generation one vmapped batch:
+
+1. 5 s horizon, `fit_walk.stepping` cost, seed 0, sigma 0.15, from the stage-0 start
+   (`fit_walk.starting_params`: W_PG rescaled to physiological torques, planted start);
+   98 generations.
+2. 10 s horizon, `fit_walk.gait` cost, seed 1, sigma 0.05, from stage 1's best; the shipped
+   set is its best after 110 generations.
+
+The search is chaotic: a rerun finds a gait of the same kind, but the core's floating-point
+order has changed since the shipped run (performance work), so not bit-identical knobs.
+`fitting/fit_walk.py` is the checkpointed, resumable version of the same stages on
+`sbbw_jax.fit.fit_cmaes`; see docs/notes/2026-12-12-calibration.md for both runs.
+
+Usage:
+  python fitting/search_walk.py --stage1 98 --stage2 110 --out fitting/out/search
+  python fitting/search_walk.py --export fitting/out/search/stage2.npy --out DIR  # knobs -> walk.json
+"""
+
+import argparse
+import pathlib
+import sys
+import time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from cmaes import CMA
+
+import sbbw_jax
+from sbbw_jax import fit
+from sbbw_jax.constants import GC, GM, IP, SO, TA, VA
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import fit_walk  # noqa: E402
+
+START = fit_walk.starting_params()
+LOG_SCALE = {"gk1", "gk2", "f2_trunk", "ia_com"}
+
+
+def _knob(path, index=None):
+    def set_value(p, v):
+        return eqx.tree_at(path, p, v if index is None else path(p).at[index].set(v))
+    return set_value
+
+
+def knobs():
+    """(name, lower, upper, start, setter) of every searched value."""
+    w = np.asarray(START.pattern.synergy)
+    phase, width = np.asarray(START.pattern.phase), np.asarray(START.pattern.width)
+    rows = [(f"W_{m}_{u}", 0.0, 3 * float(w[m, u]) + 0.05, float(w[m, u]),
+             _knob(lambda p: p.pattern.synergy, (m, u)))
+            for m, u in zip(*np.nonzero(w)) if (m, u) != (GC, 3)]
+    rows += [(f"phase_{k}", float(phase[k]) - 0.08, float(phase[k]) + 0.08, float(phase[k]),
+              _knob(lambda p: p.pattern.phase, k)) for k in range(4)]
+    rows += [(f"width_{k}", 0.05, 0.35, float(width[k]), _knob(lambda p: p.pattern.width, k))
+             for k in range(4)]
+    rows += [(f"tonic_{name}", 0.0, 0.3, 0.02, _knob(lambda p: p.motor.tonic, i))
+             for name, i in (("IP", IP), ("GM", GM), ("VA", VA), ("TA", TA), ("SO", SO))]
+    rows += [
+        ("gk1", 0.3, 30.0, 3.0, _knob(lambda p: p.cerebellum.gk, 0)),
+        ("gk2", 3.0, 300.0, 30.0, _knob(lambda p: p.cerebellum.gk, 1)),
+        ("f2_trunk", 0.03, 1.0, 0.3, _knob(lambda p: p.cerebellum.f2, 1)),
+        ("ia_com", 0.05, 5.0, 0.2, _knob(lambda p: p.cerebellum.i_a, 0)),
+        ("x_com_ref", 0.0, 0.4, 0.25, _knob(lambda p: p.cerebellum.reference, 0)),
+        ("hip_speed", 0.6, 1.5, 1.2, _knob(lambda p: p.initial.planted_hip_speed)),
+        ("gc_thr", 0.0, 0.4, 0.0, _knob(lambda p: p.pattern.synergy, (GC, 3))),
+        ("th_knee", 0.2, 1.2, 0.35, _knob(lambda p: p.reflex.threshold, 1)),
+        ("th_hip", 0.2, 1.2, 0.55, _knob(lambda p: p.reflex.threshold, 2)),
+        ("th_ankle", 0.0, 0.5, 0.35, _knob(lambda p: p.reflex.threshold, 0)),
+    ]
+    return rows
+
+
+KNOBS = knobs()
+IS_LOG = np.array([k[0] in LOG_SCALE for k in KNOBS])
+LOWER = np.array([k[1] for k in KNOBS])
+UPPER = np.array([k[2] for k in KNOBS])
+
+
+def _scaled(x):
+    return np.where(IS_LOG, np.log(np.maximum(x, 1e-12)), x)
+
+
+def to_unit(values):
+    """Knob values -> unit cube."""
+    lo, hi = _scaled(LOWER), _scaled(UPPER)
+    return (_scaled(np.asarray(values)) - lo) / (hi - lo)
+
+
+def params_at(u):
+    """The model parameters at unit-cube point u (32,)."""
+    lo, hi = jnp.asarray(_scaled(LOWER)), jnp.asarray(_scaled(UPPER))
+    v = lo + jnp.clip(u, 0, 1) * (hi - lo)
+    v = jnp.where(IS_LOG, jnp.exp(v), v)
+    p = START
+    for i, knob in enumerate(KNOBS):
+        p = knob[4](p, v[i])
+    return p
+
+
+def evaluator(seconds, cost):
+    def one(u):
+        p = params_at(u)
+        traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
+        return cost(traj, p, None)
+    return jax.jit(jax.vmap(one))
+
+
+def search(seconds, cost, generations, mean, sigma, seed, out):
+    cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, bounds=np.array([[0, 1]] * len(KNOBS)),
+              seed=seed, population_size=24)
+    evaluate, best, t0 = evaluator(seconds, cost), (np.inf, None), time.time()
+    for g in range(generations):
+        xs = np.stack([cma.ask() for _ in range(cma.population_size)])
+        c = np.asarray(evaluate(jnp.asarray(xs)))
+        c = np.where(np.isfinite(c), c, 1e3)
+        cma.tell(list(zip(xs, c)))
+        if c.min() < best[0]:
+            best = (float(c.min()), xs[int(np.argmin(c))])
+            np.save(out, best[1])
+        print(f"gen {g} {time.time() - t0:.0f} s best {best[0]:.4f}", file=sys.stderr, flush=True)
+    return best[1]
+
+
+def export(u, out: pathlib.Path):
+    params = params_at(jnp.asarray(u))
+    sbbw_jax.save_params(params, out / "walk.json")
+    changes = fit.changes_between(sbbw_jax.paper_params(), params, fit_walk.trainables(START))
+    (out / "changes.txt").write_text(
+        "Values moved from paper_params() by fitting/search_walk.py (stage 0 rescaling of\n"
+        "W_PG, tonic drive, then CMA-ES stages 1-2); config: speed_mode='planted'.\n\n"
+        + fit.format_changes(changes) + "\n")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="fitting/out/search")
+    parser.add_argument("--stage1", type=int, default=98)
+    parser.add_argument("--stage2", type=int, default=110)
+    parser.add_argument("--export", metavar="KNOBS.npy", help="only write walk.json from knobs")
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.export:
+        export(np.load(args.export), out)
+        return
+    start = to_unit([k[3] for k in KNOBS])
+    first = search(5.0, fit_walk.stepping, args.stage1, start, 0.15, 0, out / "stage1.npy")
+    second = search(10.0, fit_walk.gait, args.stage2, first, 0.05, 1, out / "stage2.npy")
+    export(second, out)
+
+
+if __name__ == "__main__":
+    main()
