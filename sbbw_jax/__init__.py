@@ -12,6 +12,7 @@ from .params import Config as Config
 from .params import ModelParams as ModelParams
 from .params import paper_params as paper_params
 from .params import with_config as with_config
+from .provenance import provenance as provenance
 from .simulate import rollout as rollout
 from .simulate import simulate as simulate
 from .solver import LinearlyImplicitEuler as LinearlyImplicitEuler

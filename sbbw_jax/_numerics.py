@@ -38,6 +38,34 @@ def minimum(x, bound, width, hard: bool):
 
 
 def where_finite(x, fallback):
-    """`x` where finite else `fallback`, elementwise (double-where safe for gradients)."""
+    """`x` where finite else `fallback`, elementwise.
+
+    This repairs values, not gradients: if `x` came from a computation that overflowed, its
+    backward pass still multiplies a zero cotangent by an infinite partial (0 * inf = NaN).
+    Guard the *input* of such a computation instead (the double-where of `safe_sqrt`,
+    `safe_norm`, `safe_divide`).
+    """
     ok = jnp.isfinite(x)
-    return jnp.where(ok, jnp.where(ok, x, 0.0), fallback)
+    return jnp.where(ok, x, fallback)
+
+
+# Double-where helpers: the inner `where` feeds the risky operation a harmless input where it
+# would be singular, so its derivative there is finite and the outer `where`'s zero cotangent
+# stays zero (optax `safe_norm`, brax `math.safe_norm`).
+
+
+def safe_sqrt(x):
+    """`sqrt(x)` for x >= 0, with gradient 0 (not inf or NaN) at x = 0; 0 for x <= 0."""
+    positive = x > 0
+    return jnp.where(positive, jnp.sqrt(jnp.where(positive, x, 1.0)), 0.0)
+
+
+def safe_norm(x, axis=-1):
+    """Euclidean norm along `axis`, with gradient 0 (not NaN) at x = 0."""
+    return safe_sqrt(jnp.sum(x * x, axis=axis))
+
+
+def safe_divide(numerator, denominator, fallback=0.0):
+    """`numerator / denominator`, `fallback` where the denominator is 0 (finite gradients)."""
+    nonzero = denominator != 0
+    return jnp.where(nonzero, numerator / jnp.where(nonzero, denominator, 1.0), fallback)

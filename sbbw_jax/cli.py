@@ -20,6 +20,7 @@ import numpy as np
 from . import __version__, plotting, sweep
 from .metrics import gait_metrics, trajectory_to_numpy
 from .param_io import default_params, load_params
+from .provenance import provenance
 from .params import ModelParams, with_config
 from .simulate import n_steps_for, simulate
 from .state import initial_state
@@ -118,7 +119,7 @@ MAIN_EPILOG = """\
 examples:
   sbbw walk --seconds 5 --out sbbw_out     one rollout: metrics, figures, animation
   sbbw sweep --grid lesion --seconds 3     a batched grid: table and map
-  sbbw fit --smoke --out fit_check         a fitting config (shipped example)
+  sbbw fit --smoke --out fit_check         a fitting config (shipped default)
   sbbw reproduce                           the paper's experiments (source tree)
   sbbw bench                               timings (source tree)
 Run `sbbw VERB --help` for each verb's options and examples.
@@ -254,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "checkpoints, a JSON-lines log and progress (sbbw_jax.fit_config).",
         epilog=FIT_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     fitting.add_argument("--config", type=Path, metavar="FILE",
-                         help="fitting config (default: the shipped example, "
+                         help="fitting config (default: the shipped default, "
                               "sbbw_jax/data/fit_default.json)")
     fitting.add_argument("--out", type=Path, default=Path("sbbw_fit"),
                          help="output directory (default sbbw_fit)")
@@ -275,7 +276,7 @@ FIT_EPILOG = """\
 example:
   sbbw fit --smoke --out fit_check
   sbbw fit --config my_fit.json --out my_fit
-  sbbw fit --config my_fit.json --out my_fit --resume     # after an interruption
+  sbbw fit --config my_fit.json --out my_fit --resume
 
 writes to OUT, per method: <method>_best_params.json (use with --params), <method>_changes.txt
 and .json (every value that moved), <method>_history.json, and checkpoints and a log in
@@ -343,7 +344,8 @@ def _walk(args, parser: argparse.ArgumentParser) -> int:
     }
     args.out.mkdir(parents=True, exist_ok=True)
     with open(args.out / "metrics.json", "w") as f:
-        json.dump({**metrics, "settings": settings}, f, indent=1, allow_nan=False)
+        json.dump({**metrics, "settings": settings, "provenance": provenance()}, f, indent=1,
+                  allow_nan=False)
         f.write("\n")
     np.savez(args.out / "trajectory.npz", **trajectory_to_numpy(trajectory))
     plotting.stick_figure(trajectory, params, args.out / "stick_figure.png")

@@ -49,6 +49,7 @@ from jaxtyping import Array, Float
 from . import costs as costs_
 from .checkpoint import CheckpointError, CheckpointManager, dumps_json
 from .params import ModelParams
+from .provenance import provenance
 from .simulate import drive_sequence, n_steps_for, rollout
 from .state import initial_state
 from .transforms import NegSoftplus, Sigmoid, Softplus, inside, make_transform
@@ -437,6 +438,8 @@ class FitResult:
       `stage`, `seconds`, `cost`, `terms`, `evaluations`, `wall_s`, method-specific keys).
     - `changes`: `changes_between(start, best_params)`, every trained value that moved.
     - `complete`: False if the call stopped early (`stop_after`, `time_limit_s`).
+    - `provenance`: `sbbw_jax.provenance.provenance()` (versions, precision) of the process
+      that returned it; also in the log's start/resume events and every checkpoint's meta.
     """
 
     method: str
@@ -450,6 +453,7 @@ class FitResult:
     complete: bool
     log_path: str | None = None
     checkpoint_dir: str | None = None
+    provenance: dict | None = None  # `sbbw_jax.provenance()` of the process that finished it
 
     def cost_curve(self) -> dict[str, np.ndarray]:
         """`evaluations`, `wall_s`, `cost` (per iteration; CMA-ES: the generation's best) and
@@ -544,7 +548,8 @@ class _Session:
                                   f"refusing to resume it")
         self.wall_offset = float(meta["wall_s"])
         self.note(f"resumed from {ckpt.path} (iteration {meta['iteration']})")
-        self.log({"event": "resume", "path": ckpt.path, "iteration": meta["iteration"]})
+        self.log({"event": "resume", "path": ckpt.path, "iteration": meta["iteration"],
+                  "provenance": provenance(), "checkpoint_provenance": meta.get("provenance")})
         return ckpt
 
     def save(self, iteration: int, arrays: dict, meta: dict):
@@ -552,7 +557,7 @@ class _Session:
             return
         path = self.manager.save(iteration, arrays, {
             "method": self.method, "fingerprint": self.fingerprint, "iteration": iteration,
-            "wall_s": self.wall(), **meta})
+            "wall_s": self.wall(), "provenance": provenance(), **meta})
         self.log({"event": "checkpoint", "iteration": iteration, "path": path})
 
     def show(self, done: int, entry: dict):
@@ -588,6 +593,7 @@ def _finish(method, problem, z, best_z, best_cost, history, complete, session):
                      z=np.asarray(z), best_z=np.asarray(best_z), history=history,
                      changes=changes_between(start, best, problem.parametrization),
                      complete=complete, log_path=session.log_path,
+                     provenance=provenance(),
                      checkpoint_dir=None if manager is None else manager.directory)
 
 
@@ -648,8 +654,9 @@ def fit_gradient(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *
     done, history, best_z, best_cost = 0, [], z, None
     ckpt = session.restore()
     if ckpt is None:
-        session.log({"event": "start", "dim": problem.dim, "settings": settings,
-                     "curriculum": stages, "paths": problem.parametrization.paths})
+        session.log({"event": "start", "provenance": provenance(), "dim": problem.dim,
+                     "settings": settings, "curriculum": stages,
+                     "paths": problem.parametrization.paths})
     else:
         a = ckpt.arrays
         z, best_z = jnp.asarray(a["z"]), jnp.asarray(a["best_z"])
@@ -804,7 +811,8 @@ def fit_cmaes(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *,
     done, history, best_z, best_cost = 0, [], np.zeros(dim), None
     ckpt = session.restore()
     if ckpt is None:
-        session.log({"event": "start", "dim": dim, "settings": settings, "curriculum": stages,
+        session.log({"event": "start", "provenance": provenance(), "dim": dim,
+                     "settings": settings, "curriculum": stages,
                      "paths": problem.parametrization.paths})
     else:
         cma = _cma_restore(ckpt.arrays, ckpt.meta["cma"])

@@ -8,7 +8,7 @@ import jax.tree_util as jtu
 from .params import ModelParams
 from .state import ModelState
 from .step import Drive, StepOutput, step
-from .validate import check_params
+from .validate import check_drive, check_params, check_seconds, check_state
 
 
 def n_steps_for(params: ModelParams, seconds: float) -> int:
@@ -85,5 +85,8 @@ def simulate(params: ModelParams, state: ModelState, seconds: float,
     **Returns:** the trajectory, a `StepOutput` whose leaves have time as leading axis.
     """
     check_params(params)
+    check_seconds(params, seconds)
+    check_state(params, state)
+    check_drive(params, drive, n_steps_for(params, seconds))
     return _simulate(_strongly_typed(params), _strongly_typed(state), seconds,
                      _strongly_typed(drive))

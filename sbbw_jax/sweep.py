@@ -42,6 +42,7 @@ from jaxtyping import Array, Bool, Float, Int
 from .constants import STATUS_NAMES, STATUS_OK
 from .contact import ground_height
 from .params import ModelParams
+from .provenance import provenance
 from .state import initial_state
 from .step import Drive, step
 from .validate import check_params
@@ -622,12 +623,14 @@ def write_table(result: SweepResult, path: str | os.PathLike) -> None:
 
 
 def write_json(result: SweepResult, path: str | os.PathLike, **extra) -> None:
-    """Write the axes, settings (plus `extra`) and rows as JSON (NaN written as null)."""
+    """Write the axes, settings (plus `extra`), rows and `provenance()` (package versions,
+    precision) as JSON (NaN written as null)."""
     data = {
         "axes": [{"name": a.name, "labels": list(a.labels), "targets": list(a.targets),
                   "values": a.values.tolist(), "mode": a.mode} for a in result.axes],
         "settings": {**result.settings, **extra},
         "rows": result.rows,
+        "provenance": provenance(),
     }
     with open(path, "w") as f:
         json.dump(data, f, indent=1, allow_nan=False)

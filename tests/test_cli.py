@@ -46,6 +46,7 @@ def test_walk_writes_the_output_contract(tmp_path, capsys):
     trajectory = np.load(out / "trajectory.npz")
     assert trajectory["q"].shape == (2000, 9) and trajectory["t"][-1] == pytest.approx(1 - 5e-4)
     assert metrics.pop("settings")["seconds"] == 1.0
+    assert metrics.pop("provenance")["sbbw_jax"] == sj.__version__
     assert gait_metrics(trajectory, params) == metrics  # trajectory.npz holds the whole run
     assert "travelled" in capsys.readouterr().out
 
@@ -98,8 +99,8 @@ def test_import_does_not_load_matplotlib():
 
 
 # The sweep run here has the shapes and static settings of test_sweep's, so one compile serves.
-SWEEP_ARGS = ["sweep", "--grid", "lesion", "--lesions", "none,weak_i2", "--seconds", "0.6",
-              "--window", "0.2"]
+SWEEP_ARGS = ["sweep", "--params", "paper", "--grid", "lesion", "--lesions", "none,weak_i2",
+              "--seconds", "0.6", "--window", "0.2"]
 
 
 def test_sweep_writes_table_json_and_map(tmp_path, capsys):
@@ -150,7 +151,7 @@ def _examples(help_text: str) -> list[list[str]]:
     return [shlex.split(line)[1:] for line in lines if line.strip().startswith("sbbw ")]
 
 
-@pytest.mark.parametrize("verb", ["walk", "sweep", "reproduce", "bench"])
+@pytest.mark.parametrize("verb", ["walk", "fit", "sweep", "reproduce", "bench"])
 def test_every_verb_help_shows_examples_that_parse(verb):
     parser = cli.build_parser()
     verb_parser = parser._subparsers._group_actions[0].choices[verb]
@@ -163,7 +164,7 @@ def test_every_verb_help_shows_examples_that_parse(verb):
 
 def test_main_help_lists_every_verb():
     text = cli.build_parser().format_help()
-    for verb in ("walk", "sweep", "reproduce", "bench"):
+    for verb in ("walk", "fit", "sweep", "reproduce", "bench"):
         assert f"sbbw {verb}" in text
 
 
