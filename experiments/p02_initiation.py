@@ -1,0 +1,69 @@
+"""P2: walking initiation from standing with an IP trigger pulse (paper: steady by the 3rd
+cycle).
+
+From `initial_state(params, "standing")` (initiation pulse enabled, pattern generator on).
+
+Usage: python experiments/p02_initiation.py [--seconds 8] [--params FILE_OR_NAME] [--quick]
+"""
+
+import numpy as np
+
+from sbbw_jax import analysis, plotting, report
+
+
+def main(argv=None):
+    run = report.experiment_args(__doc__, "P2", seconds=8.0, argv=argv)
+    tr, m = analysis.walk(run.params, run.seconds, kind="standing")
+    plotting.stick_figure(tr, run.params, run.figure_path("initiation_stick.png"), every_s=0.1)
+    plotting.joint_angles(tr, m, run.figure_path("initiation_joint_angles.png"))
+    # cycle durations and per-cycle speeds of every complete cycle
+    gap = int(round(analysis_bounce(run) / run.params.config.dt))
+    n = analysis.valid_length(tr)
+    on = tr["tactile"][:n, 0] > 0.5
+    from sbbw_jax.metrics import _bridge, _rising
+    strikes = _rising(_bridge(on[:, None], gap)[:, 0])
+    t = tr["t"]
+    durations = np.diff(t[strikes]).tolist()
+    speeds = [(tr["com"][b, 0] - tr["com"][a, 0]) / (t[b] - t[a])
+              for a, b in zip(strikes[:-1], strikes[1:], strict=True)]
+    period = 1.0 / float(run.params.pattern.frequency)
+    lo, hi = analysis.CYCLE_RANGE
+    implausible = [d for d in durations if not lo * period <= d <= hi * period]
+    if implausible:  # foot bounces while falling are not gait cycles
+        durations, speeds = [], []
+    steady = None
+    if len(durations) >= 4:
+        late_d, late_v = np.asarray(durations[2:]), np.asarray(speeds[2:])
+        steady = bool(np.ptp(late_d) < 0.05 * late_d.mean()
+                      and np.ptp(late_v) < 0.1 * max(abs(late_v.mean()), 1e-6))
+    if m["fell"] and len(durations) < 4:
+        verdict = f"not reproduced: {analysis.fell_text(m)} after {len(durations)} cycle(s)"
+    elif steady:
+        verdict = "reproduced"
+    else:
+        verdict = "differs: cycles from the 3rd on are not steady" if steady is False else \
+            f"not reproduced: only {len(durations)} cycle(s)"
+    return report.finish(run, {
+        "id": "P2", "result": "initiation from standing with an IP trigger pulse",
+        "paper": "steady by the 3rd cycle",
+        "ours": (f"{len(durations)} complete cycle(s)"
+                 + (f", {analysis.fell_text(m)}" if m["fell"] else "")
+                 + (f"; cycle durations {', '.join(f'{d:.2f}' for d in durations[:6])} s"
+                    if durations else "")),
+        "verdict": verdict,
+        "criterion": "at least 4 complete cycles; from the 3rd cycle on, cycle durations vary "
+                     "by < 5 % and per-cycle speeds by < 10 % of their mean",
+        "implausible_cycle_durations_s": implausible,
+        "cycle_durations_s": durations, "cycle_speeds_mps": speeds,
+        "metrics": {k: m[k] for k in ("speed_mps", "cycles", "fell", "fall_time_s",
+                                      "distance_m")},
+    })
+
+
+def analysis_bounce(run):
+    from sbbw_jax.metrics import BOUNCE_S
+    return BOUNCE_S
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,55 @@
+"""P5: the 7 sagittal pathological features of Perry (1992) (paper Fig. 10: none present).
+
+Each feature has a quantitative criterion (`metrics.PATHOLOGICAL_CRITERIA`), evaluated over the
+analysed cycles by `gait_metrics`.
+
+Usage: python experiments/p05_pathology.py [--seconds 10] [--params FILE_OR_NAME] [--quick]
+"""
+
+import numpy as np
+
+from sbbw_jax import analysis, metrics, report
+
+
+def main(argv=None):
+    run = report.experiment_args(__doc__, "P5", seconds=10.0, argv=argv)
+    tr, m = analysis.walk(run.params, run.seconds)
+    features, measures = m["pathological_features"], m["pathological_measures"]
+    names = list(metrics.PATHOLOGICAL_CRITERIA)
+    fig = report.new_figure(figsize=(9, 4))
+    ax = fig.add_subplot()
+    ratios = []
+    for name in names:
+        sense, limit = metrics._THRESHOLDS[name]
+        v = measures.get(name)
+        # margin: > 0 means the feature is present
+        ratios.append(np.nan if v is None else sense * (v - limit) / max(abs(limit), 1e-9))
+    colors = ["0.7" if not np.isfinite(r) else ("tab:red" if r > 0 else "tab:green")
+              for r in ratios]
+    ax.bar(range(len(names)), np.nan_to_num(ratios), color=colors)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize="x-small")
+    ax.set_ylabel("relative margin to the criterion\n(> 0: feature present)")
+    ax.set_title("P5 pathological features (grey: not measurable)", fontsize="small")
+    fig.savefig(run.figure_path("pathological_features.png"), dpi=100)
+    verdict = analysis.no_cycles_verdict(m)
+    present = [n for n in names if features.get(n)]
+    missing = [n for n in names if features.get(n) is None]
+    if verdict is None:
+        verdict = ("reproduced" if not present and not missing else
+                   f"differs: present {', '.join(present)}" if present else
+                   f"partly: not measurable {', '.join(missing)}")
+    return report.finish(run, {
+        "id": "P5", "result": "none of 7 sagittal pathological features (Fig. 10)",
+        "paper": "none",
+        "ours": ("present: " + (", ".join(present) or "none")
+                 + (f"; not measurable: {len(missing)}" if missing else "")
+                 if m["cycles_analyzed"] else analysis.fell_text(m) or "no complete cycle"),
+        "verdict": verdict, "criterion": "; ".join(f"{k}: {v}" for k, v in
+                                                    metrics.PATHOLOGICAL_CRITERIA.items()),
+        "features": features, "measures": measures,
+    })
+
+
+if __name__ == "__main__":
+    main()

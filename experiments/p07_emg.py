@@ -1,0 +1,53 @@
+"""P7: muscle activations against human EMG (paper Fig. 13: GM, BFS, SO, IP best matched).
+
+Right-leg activations averaged over the analysed cycles, correlated (Pearson r over the cycle)
+with the human envelopes of `costs.human_emg_reference` (Santuz et al. 2020 mapped to the
+model's stance fraction; Perry 1992 on/off boxes for IP and BFS).
+
+Usage: python experiments/p07_emg.py [--seconds 10] [--params FILE_OR_NAME] [--quick]
+"""
+
+import numpy as np
+
+from sbbw_jax import analysis, costs, plotting, report
+from sbbw_jax.constants import MUSCLES
+
+PAPER_BEST = ("GM", "BFS", "SO", "IP")
+
+
+def main(argv=None):
+    run = report.experiment_args(__doc__, "P7", seconds=10.0, argv=argv)
+    tr, m = analysis.walk(run.params, run.seconds)
+    plotting.muscle_activations(tr, m, run.figure_path("activations.png"))
+    n = analysis.valid_length(tr)
+    avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"] or [],
+                                 n_points=100)
+    r = None
+    verdict = analysis.no_cycles_verdict(m)
+    if avg is not None:
+        human = costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)  # (9, 100)
+        model = avg["mean"].T  # (9, 100)
+        r = {}
+        for i, name in enumerate(MUSCLES):
+            a, b = model[i] - model[i].mean(), human[i] - human[i].mean()
+            den = np.sqrt((a**2).sum() * (b**2).sum())
+            r[name] = float((a * b).sum() / den) if den > 0 else None
+        ranked = sorted((k for k in r if r[k] is not None), key=lambda k: -r[k])
+        best = set(ranked[:4])
+        hits = len(best & set(PAPER_BEST))
+        verdict = "reproduced" if hits == 4 else (f"partly: {hits} of 4" if hits >= 2
+                                                  else f"differs: best {', '.join(ranked[:4])}")
+    return report.finish(run, {
+        "id": "P7", "result": "muscle activations vs human EMG (Fig. 13)",
+        "paper": "GM, BFS, SO, IP best matched",
+        "ours": (", ".join(f"{k} {v:.2f}" for k, v in sorted(r.items(), key=lambda kv: -(
+            kv[1] if kv[1] is not None else -9))) if r else
+                 analysis.fell_text(m) or "no complete cycle"),
+        "verdict": verdict,
+        "criterion": "the 4 muscles with the highest cycle correlation r are GM, BFS, SO, IP",
+        "correlations": r,
+    })
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""P14: mechanical cost of transport C_mt (paper Eq. 25: about 0.09).
+
+C_mt = (integral over the analysed cycles of sum over joints of max(tau_muscle * joint rate, 0))
+       / (body weight x COM distance), the positive mechanical work of the muscle joint torques
+per unit weight and distance (Collins and Ruina 2005), `gait_metrics.c_mt`.
+
+Usage: python experiments/p14_cost_of_transport.py [--seconds 10] [--params FILE] [--quick]
+"""
+
+import numpy as np
+
+from sbbw_jax import analysis, report
+from sbbw_jax import body as body_
+
+PAPER = 0.09
+DEFINITION = ("C_mt = sum over the analysed cycles and joints of max(tau_muscle * joint rate, "
+              "0) dt / (M_B g x COM distance) (Eq. 25; positive muscle work only)")
+
+
+def main(argv=None):
+    run = report.experiment_args(__doc__, "P14", seconds=10.0, argv=argv)
+    tr, m = analysis.walk(run.params, run.seconds)
+    n = analysis.valid_length(tr)
+    rates = tr["qd"][:n, 3:].reshape(n, 2, 3)
+    power = np.maximum(tr["muscle_torque"][:n] * rates, 0).sum(axis=(1, 2))
+    fig = report.new_figure(figsize=(7, 3.5))
+    ax = fig.add_subplot()
+    ax.plot(tr["t"][:n], power, lw=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("positive muscle power [W]")
+    ax.set_title(f"P14: C_mt = {analysis.fmt(m['c_mt'])} (paper {PAPER})", fontsize="small")
+    fig.savefig(run.figure_path("muscle_power.png"), dpi=100)
+    c = m["c_mt"]
+    verdict = analysis.no_cycles_verdict(m)
+    if verdict is None:
+        verdict = "not reproduced: no forward travel" if c is None else (
+            "reproduced" if abs(c - PAPER) <= 0.3 * PAPER else f"differs: {c:.3f}")
+    pre_fall = None
+    if n > 1 and tr["com"][n - 1, 0] - tr["com"][0, 0] > 0:
+        weight = float(body_.total_mass(run.params.body) * run.params.body.gravity)
+        pre_fall = float(power.sum() * run.params.config.dt / (weight * (tr["com"][n - 1, 0]
+                                                                          - tr["com"][0, 0])))
+    return report.finish(run, {
+        "id": "P14", "result": "mechanical cost of transport C_mt (Eq. 25)",
+        "paper": "about 0.09", "ours": analysis.fmt(c) if c is not None else
+        f"{analysis.fell_text(m) or 'no cycle'} (before the fall: {analysis.fmt(pre_fall)}, "
+        f"not a gait value)",
+        "verdict": verdict, "criterion": f"within 30 % of 0.09. {DEFINITION}",
+        "c_mt": c, "c_mt_before_fall": pre_fall, "definition": DEFINITION,
+    })
+
+
+if __name__ == "__main__":
+    main()
