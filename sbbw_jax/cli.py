@@ -26,8 +26,6 @@ from .simulate import n_steps_for, simulate
 from .state import initial_state
 from .step import Drive
 
-PUSH_DURATION_S = 0.2  # paper Sect. 4.4 (Fig. 16): 200 ms pushes
-PUSH_CYCLE = 3  # the push starts in the 4th pattern-generator cycle
 
 WALK_EPILOG = """\
 example:
@@ -302,7 +300,7 @@ def push_drive(params: ModelParams, seconds: float, newtons: float, start: float
     n = n_steps_for(params, seconds)
     dtype = params.pattern.frequency.dtype
     t = np.arange(n) * params.config.dt
-    on = (t >= start) & (t < start + PUSH_DURATION_S)
+    on = (t >= start) & (t < start + sweep.PUSH_DURATION_S)
     return Drive(push_force=jnp.asarray(np.where(on, newtons, 0.0), dtype),
                  muscle_command=jnp.zeros((n, 2, 9), dtype))
 
@@ -324,7 +322,7 @@ def _walk(args, parser: argparse.ArgumentParser) -> int:
         params = eqx.tree_at(lambda p: p.pattern.intensity, params,
                              jnp.asarray(args.eta_pg, dtype))
     f_pg = float(params.pattern.frequency)
-    push_start = (PUSH_CYCLE + args.push_phase) / f_pg if args.push_newtons else None
+    push_start = (sweep.PUSH_CYCLE + args.push_phase) / f_pg if args.push_newtons else None
     if push_start is not None and push_start >= args.seconds:
         parser.error(f"the push starts at t = {push_start:.3f} s, after --seconds "
                      f"{args.seconds:g}")
@@ -339,7 +337,7 @@ def _walk(args, parser: argparse.ArgumentParser) -> int:
         "params": str(args.params) if args.params else None,
         "push_newtons": args.push_newtons, "push_phase": args.push_phase,
         "push_start_s": push_start,
-        "push_duration_s": None if push_start is None else PUSH_DURATION_S,
+        "push_duration_s": None if push_start is None else sweep.PUSH_DURATION_S,
         "smooth": args.smooth, "dt": params.config.dt, "sbbw_jax_version": __version__,
     }
     args.out.mkdir(parents=True, exist_ok=True)

@@ -606,6 +606,22 @@ def _should_stop(done_here, stop_after, session, time_limit_s):
 # Gradient fit
 
 
+def _finish_iteration(session, entry, done, done_here, total, save, callback, stop_after,
+                      time_limit_s) -> bool:
+    """Show progress, call back, checkpoint on schedule; True if the fit must stop now (after
+    saving a checkpoint of this iteration)."""
+    session.show(done, entry)
+    if callback is not None:
+        callback(entry)
+    if done % session.every == 0 or done == total:
+        save()
+    if done < total and _should_stop(done_here, stop_after, session, time_limit_s):
+        if done % session.every:
+            save()
+        return True
+    return False
+
+
 def fit_gradient(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *,
                  learning_rate: float = 1e-2, clip_norm: float = 1.0, seed: int = 0,
                  init_noise: float = 0.0, checkpoint_dir: str | None = None,
@@ -696,14 +712,8 @@ def fit_gradient(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *
         if not ok:
             session.log({"event": "skipped", "iteration": done,
                          "reason": "non-finite cost or gradient; update skipped"})
-        session.show(done, entry)
-        if callback is not None:
-            callback(entry)
-        if done % session.every == 0 or done == len(schedule):
-            save()
-        if done < len(schedule) and _should_stop(done_here, stop_after, session, time_limit_s):
-            if done % session.every:
-                save()
+        if _finish_iteration(session, entry, done, done_here, len(schedule), save, callback,
+                             stop_after, time_limit_s):
             complete = False
             break
     if best_cost is None:
@@ -851,14 +861,8 @@ def fit_cmaes(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *,
                  "evaluations": done * pop, "wall_s": session.wall()}
         history.append(entry)
         session.log({"event": "iteration", **entry})
-        session.show(done, entry)
-        if callback is not None:
-            callback(entry)
-        if done % session.every == 0 or done == len(schedule):
-            save()
-        if done < len(schedule) and _should_stop(done_here, stop_after, session, time_limit_s):
-            if done % session.every:
-                save()
+        if _finish_iteration(session, entry, done, done_here, len(schedule), save, callback,
+                             stop_after, time_limit_s):
             complete = False
             break
     if best_cost is None:
