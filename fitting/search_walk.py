@@ -16,7 +16,9 @@ mode, each generation one vmapped batch:
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
-version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`.
+version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`; `fitting/reproduce_walk.py` chains stages
+1, 2, 3 and 6 in one command. Each stage writes its best knobs (`NAME.npy`) and its cost
+history (`NAME.history.json`: per generation, wall time, best so far and the generation's best).
 
 Usage:
   python fitting/search_walk.py --stage1 98 --stage2 110 --out fitting/out/search
@@ -28,6 +30,7 @@ Usage:
 """
 
 import argparse
+import json
 import pathlib
 import sys
 import time
@@ -153,6 +156,7 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, sl
     cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, bounds=np.array([[0, 1]] * len(KNOBS)),
               seed=seed, population_size=24)
     evaluate, best, t0 = evaluator(seconds, cost, lesions, slow), (np.inf, None), time.time()
+    history = []
     for g in range(generations):
         xs = np.stack([cma.ask() for _ in range(cma.population_size)])
         c = np.asarray(evaluate(jnp.asarray(xs)))
@@ -161,6 +165,9 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, sl
         if c.min() < best[0]:
             best = (float(c.min()), xs[int(np.argmin(c))])
             np.save(out, best[1])
+        history.append({"generation": g, "wall_s": time.time() - t0, "best": best[0],
+                        "generation_min": float(c.min())})
+        pathlib.Path(out).with_suffix(".history.json").write_text(json.dumps(history))
         print(f"gen {g} {time.time() - t0:.0f} s best {best[0]:.4f}", file=sys.stderr, flush=True)
     return best[1]
 
