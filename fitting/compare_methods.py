@@ -8,6 +8,7 @@ stage. Writes `OUT/comparison.json` (both cost curves, final costs, the time eac
 to reach the other's final cost) and `OUT/comparison.png` (cost against wall time).
 
 Usage: python fitting/compare_methods.py --out fitting/out/compare [--budget 240] [--eps 0.3]
+       python fitting/compare_methods.py --out fitting/out/compare --replot
 """
 
 import argparse
@@ -68,6 +69,23 @@ def run(method, params, trainables, budget_s, seed, out: pathlib.Path):
     return result.best_cost, {k: np.concatenate([c[k] for c in curves]) for k in curves[0]}
 
 
+def plot(out: pathlib.Path, curves):
+    """`OUT/comparison.png`: best-so-far cost of each method against wall time (log cost)."""
+    fig = report.new_figure(figsize=(6, 3.5))
+    ax = fig.add_subplot()
+    for name, curve in curves.items():
+        ax.semilogy(np.asarray(curve["wall_s"]) / 60, curve["best_so_far"],
+                    label=f"{name} (best so far)")
+    stage, wall = np.asarray(curves["cmaes"]["stage"]), np.asarray(curves["cmaes"]["wall_s"])
+    for k in range(1, len(HORIZONS)):
+        ax.axvline(wall[stage == k][0] / 60, color="0.7", lw=0.8)
+    ax.set_xlabel("wall time [min] (grey: CMA-ES's next horizon)")
+    ax.set_ylabel("cost (fit_example.WEIGHTS)")
+    ax.set_title(f"same fit, same budget: horizons {HORIZONS} s", fontsize="small")
+    ax.legend(fontsize="small")
+    fig.savefig(out / "comparison.png", dpi=100)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="fitting/out/compare")
@@ -75,9 +93,14 @@ def main(argv=None):
                         help="wall-clock seconds per method and horizon stage")
     parser.add_argument("--eps", type=float, default=0.3, help="smoothing.eps of the fit")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--replot", action="store_true",
+                        help="only redraw OUT/comparison.png from OUT/comparison.json")
     args = parser.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replot:
+        plot(out, json.loads((out / "comparison.json").read_text())["curves"])
+        return
     start = fit_walk.starting_params()
     params = eqx.tree_at(lambda p: p.smoothing.eps, sbbw_jax.with_config(start, hard=False),
                          jnp.asarray(args.eps))
@@ -96,18 +119,7 @@ def main(argv=None):
         "curves": {m: {k: v.tolist() for k, v in c.items()} for m, c in curves.items()},
     }
     (out / "comparison.json").write_text(json.dumps(summary))
-    fig = report.new_figure(figsize=(6, 3.5))
-    ax = fig.add_subplot()
-    for name, curve in curves.items():
-        ax.plot(curve["wall_s"] / 60, curve["best_so_far"], label=f"{name} (best so far)")
-    for stage in range(1, len(HORIZONS)):
-        ax.axvline(curves["cmaes"]["wall_s"][curves["cmaes"]["stage"] == stage][0] / 60,
-                   color="0.7", lw=0.8)
-    ax.set_xlabel("wall time [min] (grey: CMA-ES's next horizon)")
-    ax.set_ylabel("cost (fit_example.WEIGHTS)")
-    ax.set_title(f"same fit, same budget: horizons {HORIZONS} s", fontsize="small")
-    ax.legend(fontsize="small")
-    fig.savefig(out / "comparison.png", dpi=100)
+    plot(out, curves)
     print(json.dumps({k: v for k, v in summary.items() if k != "curves"}, indent=1))
 
 

@@ -193,6 +193,18 @@ class MotorParams(eqx.Module):
     tonic: Float[Array, "9"]  # m of activation, per muscle (both legs)
 
 
+class StandingParams(eqx.Module):
+    """The standing schedule (Sect. 4.2; the abstract's "scheduled cerebrocerebellar
+    interaction", `sbbw_jax.standing`): the values a standing start uses until its trigger
+    (`pattern.initiation_onset`) in place of `motor.tonic` and the cerebellar `gk`, `f2` and
+    `reference`; the pattern generator is off and its phase held meanwhile."""
+
+    tonic: Float[Array, "9"]  # m of activation, per muscle (both legs)
+    gk: Float[Array, "2"]  # (COM, trunk) channel gains, as `cerebellum.gk`
+    f2: Float[Array, "2"]  # s, as `cerebellum.f2`
+    reference: Float[Array, "2"]  # (x_com_ref [m], trunk pitch [rad]), as `cerebellum.reference`
+
+
 class InitialParams(eqx.Module):
     """Initial conditions (Appendix B, Sect. 4.2), converted to the anatomical convention.
 
@@ -278,6 +290,7 @@ class ModelParams(eqx.Module):
     cerebellum: CerebellumParams
     delays: DelayParams
     motor: MotorParams
+    standing: StandingParams
     initial: InitialParams
     fall: FallParams
     smoothing: Smoothing
@@ -451,6 +464,12 @@ def _extensions_off() -> ExtensionParams:
     )
 
 
+def _standing_as_walking(cerebellum: CerebellumParams) -> StandingParams:
+    """No schedule: the paper gives none, so standing uses the walking values (tonic 0)."""
+    return StandingParams(tonic=jnp.zeros(9), gk=cerebellum.gk, f2=cerebellum.f2,
+                          reference=cerebellum.reference)
+
+
 def paper_params(config: Config | None = None) -> ModelParams:
     """The paper's parameters (Jo & Massaquoi 2006), with documented choices where it is silent.
 
@@ -458,6 +477,7 @@ def paper_params(config: Config | None = None) -> ModelParams:
     - `config`: static settings (`Config()` by default: dt 0.5 ms, hard thresholds).
     """
     body = _body()
+    cerebellum = _cerebellum(body)
     params = ModelParams(
         body=body,
         joint_limits=JointLimitParams(
@@ -476,9 +496,10 @@ def paper_params(config: Config | None = None) -> ModelParams:
         ),
         pattern=_pattern(),
         reflex=_reflex(),
-        cerebellum=_cerebellum(body),
+        cerebellum=cerebellum,
         delays=_delays(),
         motor=MotorParams(tonic=jnp.zeros(9)),
+        standing=_standing_as_walking(cerebellum),
         initial=_initial(),
         fall=FallParams(min_hip_height=_a(0.55), max_trunk_pitch=_a(np.deg2rad(60.0))),
         smoothing=Smoothing(eps=_a(1.0)),

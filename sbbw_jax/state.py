@@ -12,7 +12,7 @@ import numpy as np
 from jaxtyping import Array, Float, Int
 
 from . import body as body_
-from . import cerebellum, contact
+from . import cerebellum, contact, standing
 from .constants import STATUS_OK
 from .contact import ContactState
 from .delays import DelayLine, delay_line
@@ -77,7 +77,9 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
     - `kind`: "walking", the paper's Appendix B start (right foot flat on the ground, left leg
       swinging forward, trunk vertical; joint speeds per `Config.speed_mode`, the hip velocity
       chosen so the stance foot is at rest), or "standing", Sect. 4.2's stance (ankles
-      `standing_ankle`, knees and hips 0, both feet flat, at rest; enables the initiation pulse).
+      `standing_ankle`, knees and hips 0, both feet flat, at rest; enables the initiation pulse
+      and the standing schedule, `sbbw_jax.standing`: the activation filters and cerebellar
+      filters start at the schedule's values).
     """
     ini, cfg = params.initial, params.config
     if kind == "walking":
@@ -95,6 +97,7 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
     else:
         raise ValueError(f"kind must be 'walking' or 'standing', got {kind!r}")
     dtype = jnp.result_type(float)
+    params = standing.scheduled(params, standing.weight(params, jnp.zeros(()), initiation))
     kin = body_.kinematics(params.body, q, qd)
     anchors = ContactState(anchor=kin.position[7:, 0], slipping=jnp.zeros(4))
     tactile = contact.tactile(params.contact, params.smoothing, cfg.hard,

@@ -13,7 +13,7 @@ import jax.tree_util as jtu
 from jaxtyping import Array, Float, Int
 
 from . import body as body_
-from . import cerebellum, contact, extensions, pattern_generator, reflex
+from . import cerebellum, contact, extensions, pattern_generator, reflex, standing
 from .constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
 from .delays import push_if, read_pushed
 from .dynamics import HeldInputs, dynamics
@@ -125,6 +125,7 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
     **Returns:** `(new_state, StepOutput)`. Once a trajectory has fallen (or become
     non-finite) the state is frozen and `status` says why; time keeps advancing.
     """
+    params = standing.scheduled(params, standing.weight(params, state.t, state.initiation))
     cfg, sm = params.config, params.smoothing
     drive = Drive() if drive is None else drive
     plant = state.plant
