@@ -1,0 +1,41 @@
+"""One CMA-ES stage in a unit cube, shared by the start-up searches (standing, initiation).
+
+`run(evaluate, mean, sigma, seed, generations, out, name)`: each generation is one call of
+`evaluate` (a jitted, vmapped map of unit-cube points (n, d) to (cost (n,), diagnostic (n,)));
+the best knobs go to `OUT/NAME.npy` and the cost history (per generation: wall time, best so
+far, the generation's best and its diagnostic) to `OUT/NAME.history.json`.
+"""
+
+import json
+import pathlib
+import sys
+import time
+
+import jax.numpy as jnp
+import numpy as np
+from cmaes import CMA
+
+POPULATION = 16
+
+
+def run(evaluate, mean, sigma: float, seed: int, generations: int, out: pathlib.Path,
+        name: str, diagnostic: str = "diagnostic") -> np.ndarray:
+    """Minimize `evaluate` from `mean`; returns the best unit-cube point seen."""
+    cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, seed=seed,
+              bounds=np.array([[0.0, 1.0]] * len(mean)), population_size=POPULATION)
+    best, history, t0 = (np.inf, None), [], time.time()
+    for g in range(generations):
+        xs = np.stack([cma.ask() for _ in range(cma.population_size)])
+        cost, extra = map(np.asarray, evaluate(jnp.asarray(xs)))
+        cost = np.where(np.isfinite(cost), cost, 1e3)
+        cma.tell(list(zip(xs, cost)))
+        i = int(np.argmin(cost))
+        if cost[i] < best[0]:
+            best = (float(cost[i]), xs[i])
+            np.save(out / f"{name}.npy", xs[i])
+        history.append({"generation": g, "wall_s": time.time() - t0, "best": best[0],
+                        "generation_min": float(cost[i]), diagnostic: float(extra[i])})
+        (out / f"{name}.history.json").write_text(json.dumps(history))
+        print(f"{name} gen {g} {time.time() - t0:.0f} s best {best[0]:.4f} "
+              f"({diagnostic} {extra[i]:.3g})", file=sys.stderr, flush=True)
+    return best[1]
