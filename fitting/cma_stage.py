@@ -1,4 +1,5 @@
-"""One CMA-ES stage in a unit cube, shared by the start-up searches (standing, initiation).
+"""One CMA-ES stage in a unit cube and the command line, shared by the start-up searches
+(`search_standing.py`, `search_initiation.py`).
 
 `run(evaluate, mean, sigma, seed, generations, out, name)`: each generation is one call of
 `evaluate` (a jitted, vmapped map of unit-cube points (n, d) to (cost (n,), diagnostic (n,)));
@@ -6,6 +7,7 @@ the best knobs go to `OUT/NAME.npy` and the cost history (per generation: wall t
 far, the generation's best and its diagnostic) to `OUT/NAME.history.json`.
 """
 
+import argparse
 import json
 import pathlib
 import sys
@@ -14,6 +16,8 @@ import time
 import jax.numpy as jnp
 import numpy as np
 from cmaes import CMA
+
+import sbbw_jax
 
 POPULATION = 16
 
@@ -39,3 +43,23 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, out: pathlib.
         print(f"{name} gen {g} {time.time() - t0:.0f} s best {best[0]:.4f} "
               f"({diagnostic} {extra[i]:.3g})", file=sys.stderr, flush=True)
     return best[1]
+
+
+def main(doc: str, default_out: str, search, export, argv=None):
+    """Command line of a start-up search: `search(base, out) -> knobs` then
+    `export(base, knobs, out, ship=False)`, or with `--export KNOBS.npy` only the export
+    (`--ship`: into the package)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--params", default="walk", help="the set whose start is searched")
+    parser.add_argument("--out", default=default_out)
+    parser.add_argument("--export", metavar="KNOBS.npy", help="only write the set from knobs")
+    parser.add_argument("--ship", action="store_true",
+                        help="with --export: copy the set into sbbw_jax/data/params")
+    args = parser.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    base = sbbw_jax.load_params(args.params)
+    if args.export:
+        export(base, np.load(args.export), out, args.ship)
+    else:
+        export(base, search(base, out), out, False)

@@ -14,7 +14,6 @@ Usage:
   python fitting/search_initiation.py --params walk --export KNOBS.npy --out DIR [--ship]
 """
 
-import argparse
 import pathlib
 import sys
 
@@ -33,6 +32,7 @@ import shipping  # noqa: E402
 ONSET_S = 0.5  # s of standing before the trigger
 SECONDS = 10.0
 STEADY_WEIGHT = 100.0
+GENERATIONS = 60
 KNOBS = (("initiation_amplitude", 0.0, 3.0), ("initiation_duration", 0.05, 0.6),
          ("initiation_leg_right", 0.0, 1.0), ("initiation_leg_left", 0.0, 1.0))
 LOWER = np.array([k[1] for k in KNOBS])
@@ -93,25 +93,10 @@ def export(base, u, out: pathlib.Path, ship: bool):
         shipping.ship_set(out / "walk.json", text)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--params", default="walk", help="the set whose initiation is searched")
-    parser.add_argument("--out", default="fitting/out/initiation")
-    parser.add_argument("--generations", type=int, default=60)
-    parser.add_argument("--export", metavar="KNOBS.npy", help="only write the set from knobs")
-    parser.add_argument("--ship", action="store_true",
-                        help="with --export: copy the set into sbbw_jax/data/params")
-    args = parser.parse_args(argv)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    base = sbbw_jax.load_params(args.params)
-    if args.export:
-        export(base, np.load(args.export), out, args.ship)
-        return
-    knobs = cma_stage.run(evaluator(base), start_point(base), 0.3, 0, args.generations, out,
-                          "initiation", diagnostic="up_fraction")
-    export(base, knobs, out, ship=False)
+def search(base, out: pathlib.Path):
+    return cma_stage.run(evaluator(base), start_point(base), 0.3, 0, GENERATIONS, out,
+                         "initiation", diagnostic="up_fraction")
 
 
 if __name__ == "__main__":
-    main()
+    cma_stage.main(__doc__, "fitting/out/initiation", search, export)

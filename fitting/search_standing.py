@@ -17,7 +17,6 @@ Usage:
   python fitting/search_standing.py --params walk --export KNOBS.npy --out DIR [--ship]
 """
 
-import argparse
 import pathlib
 import sys
 
@@ -121,24 +120,10 @@ def export(base, u, out: pathlib.Path, ship: bool):
         shipping.ship_set(out / "walk.json", text)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--params", default="walk", help="the set whose schedule is searched")
-    parser.add_argument("--out", default="fitting/out/standing")
-    parser.add_argument("--export", metavar="KNOBS.npy", help="only write the set from knobs")
-    parser.add_argument("--ship", action="store_true",
-                        help="with --export: copy the set into sbbw_jax/data/params")
-    args = parser.parse_args(argv)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    base = sbbw_jax.load_params(args.params)
-    if args.export:
-        export(base, np.load(args.export), out, args.ship)
-        return
-    knobs = search(base, "A", start_point(base), out)
-    knobs = search(base, "B", knobs, out)
-    export(base, knobs, out, ship=False)
+def search_both(base, out: pathlib.Path):
+    """Stages A then B; B's best knobs."""
+    return search(base, "B", search(base, "A", start_point(base), out), out)
 
 
 if __name__ == "__main__":
-    main()
+    cma_stage.main(__doc__, "fitting/out/standing", search_both, export)
