@@ -24,10 +24,15 @@ POPULATION = 16
 
 def run(evaluate, mean, sigma: float, seed: int, generations: int, out: pathlib.Path,
         name: str, diagnostic: str = "diagnostic") -> np.ndarray:
-    """Minimize `evaluate` from `mean`; returns the best unit-cube point seen."""
+    """Minimize `evaluate` from `mean`; returns the best unit-cube point seen, the start
+    included."""
     cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, seed=seed,
               bounds=np.array([[0.0, 1.0]] * len(mean)), population_size=POPULATION)
-    best, history, t0 = (np.inf, None), [], time.time()
+    t0 = time.time()
+    # the start itself competes (a batch of copies: no second compilation)
+    cost, _ = map(np.asarray, evaluate(jnp.asarray(np.repeat(mean[None], POPULATION, 0))))
+    best, history = (float(cost[0]) if np.isfinite(cost[0]) else np.inf, np.asarray(mean)), []
+    np.save(out / f"{name}.npy", best[1])
     for g in range(generations):
         xs = np.stack([cma.ask() for _ in range(cma.population_size)])
         cost, extra = map(np.asarray, evaluate(jnp.asarray(xs)))

@@ -1,8 +1,10 @@
 """Rerun the whole search that produced the shipped `walk` set, from `paper_params()`.
 
 Chains the kept stages of `fitting/search_walk.py` (1, 2, 3 and 6, with the settings of its
-docstring), writes each stage's knobs and cost history, the exported set (`walk.json`,
-`changes.txt`), a plot of the cost curves against wall time (`cost_curves.png`) and
+docstring), then the standing schedule (`fitting/search_standing.py`, stages A, B) and the
+initiation pulse (`fitting/search_initiation.py`, stages A, B) of the result; writes each
+stage's knobs and cost history, the exported set (`walk.json`, `changes.txt`,
+`standing.changes.txt`, `initiation.changes.txt`), a plot of the cost curves against wall time (`cost_curves.png`) and
 `summary.json` (wall time per stage, final costs, distance of the rerun's knobs from the
 shipped stage-6 knobs). Assess the result with
 `python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
@@ -21,8 +23,11 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import fit_walk  # noqa: E402
+import search_initiation  # noqa: E402
+import search_standing  # noqa: E402
 import search_walk  # noqa: E402
 
+import sbbw_jax  # noqa: E402
 from sbbw_jax import report  # noqa: E402
 
 RECORDS = pathlib.Path(__file__).parent / "records"
@@ -39,9 +44,11 @@ STAGES = (
 
 def plot_curves(out: pathlib.Path, histories):
     """Best cost so far against wall time, one panel per stage."""
-    fig = report.new_figure(figsize=(3.2 * len(histories), 3))
+    columns = 4
+    rows = -(-len(histories) // columns)
+    fig = report.new_figure(figsize=(3.2 * columns, 3 * rows))
     for i, (name, history) in enumerate(histories.items()):
-        ax = fig.add_subplot(1, len(histories), i + 1)
+        ax = fig.add_subplot(rows, columns, i + 1)
         wall = [h["wall_s"] / 60 for h in history]
         ax.plot(wall, [h["generation_min"] for h in history], ".", ms=2, color="0.6",
                 label="generation best")
@@ -80,6 +87,17 @@ def main(argv=None):
         print(f"{name}: {stages[-1]['wall_s']:.0f} s, cost {stages[-1]['final_cost']:.4f}",
               file=sys.stderr, flush=True)
     search_walk.export(knobs, out)
+    for name, module, search in (("standing", search_standing, search_standing.search_both),
+                                 ("initiation", search_initiation, search_initiation.search)):
+        start, base = time.time(), sbbw_jax.load_params(out / "walk.json")
+        folder = out / name
+        folder.mkdir(exist_ok=True)
+        module.export(base, search(base, folder, args.scale), out, ship=False)
+        for stage in sorted(folder.glob("*.history.json")):
+            histories[f"{name}-{stage.name.split('.')[0]}"] = json.loads(stage.read_text())
+        stages.append({"stage": name, "wall_s": round(time.time() - start, 1),
+                       "final_cost": histories[next(reversed(histories))][-1]["best"]})
+        print(f"{name}: {stages[-1]['wall_s']:.0f} s", file=sys.stderr, flush=True)
     plot_curves(out, histories)
     shipped = np.load(SHIPPED_KNOBS)
     summary = {"total_wall_s": round(time.time() - t0, 1), "stages": stages,

@@ -98,12 +98,13 @@ def evaluator(base, ankles, seconds):
     return jax.jit(jax.vmap(one))
 
 
-def search(base, stage, mean, out: pathlib.Path):
-    """One stage of `STAGES`; returns its best knobs (also `OUT/stageX.npy`)."""
+def search(base, stage, mean, out: pathlib.Path, scale: float = 1.0):
+    """One stage of `STAGES` (`scale` x its generations); returns its best knobs (also
+    `OUT/stageX.npy`)."""
     cfg = STAGES[stage]
     return cma_stage.run(evaluator(base, cfg["ankles"], cfg["seconds"]), mean, cfg["sigma"],
-                         cfg["seed"], cfg["generations"], out, f"stage{stage}",
-                         diagnostic="worst_start_up")
+                         cfg["seed"], max(1, round(scale * cfg["generations"])), out,
+                         f"stage{stage}", diagnostic="worst_start_up")
 
 
 def export(base, u, out: pathlib.Path, ship: bool):
@@ -120,9 +121,9 @@ def export(base, u, out: pathlib.Path, ship: bool):
         shipping.ship_set(out / "walk.json", text)
 
 
-def search_both(base, out: pathlib.Path):
+def search_both(base, out: pathlib.Path, scale: float = 1.0):
     """Stages A then B; B's best knobs."""
-    return search(base, "B", search(base, "A", start_point(base), out), out)
+    return search(base, "B", search(base, "A", start_point(base), out, scale), out, scale)
 
 
 if __name__ == "__main__":

@@ -203,6 +203,7 @@ class StandingParams(eqx.Module):
     gk: Float[Array, "2"]  # (COM, trunk) channel gains, as `cerebellum.gk`
     f2: Float[Array, "2"]  # s, as `cerebellum.f2`
     reference: Float[Array, "2"]  # (x_com_ref [m], trunk pitch [rad]), as `cerebellum.reference`
+    phase: Float[Array, "2"]  # cycles, each leg's pattern-generator phase until the trigger
 
 
 class InitialParams(eqx.Module):
@@ -464,10 +465,12 @@ def _extensions_off() -> ExtensionParams:
     )
 
 
-def _standing_as_walking(cerebellum: CerebellumParams) -> StandingParams:
-    """No schedule: the paper gives none, so standing uses the walking values (tonic 0)."""
+def _standing_as_walking(cerebellum: CerebellumParams,
+                         pattern: PatternGeneratorParams) -> StandingParams:
+    """No schedule: the paper gives none, so standing uses the walking values (tonic 0) and
+    the pattern generator starts from the walking start's phases."""
     return StandingParams(tonic=jnp.zeros(9), gk=cerebellum.gk, f2=cerebellum.f2,
-                          reference=cerebellum.reference)
+                          reference=cerebellum.reference, phase=pattern.phase0)
 
 
 def paper_params(config: Config | None = None) -> ModelParams:
@@ -477,7 +480,7 @@ def paper_params(config: Config | None = None) -> ModelParams:
     - `config`: static settings (`Config()` by default: dt 0.5 ms, hard thresholds).
     """
     body = _body()
-    cerebellum = _cerebellum(body)
+    cerebellum, pattern = _cerebellum(body), _pattern()
     params = ModelParams(
         body=body,
         joint_limits=JointLimitParams(
@@ -494,12 +497,12 @@ def paper_params(config: Config | None = None) -> ModelParams:
             heel_pad=_a([1.0, 1.0]),  # printed: heel and toe alike (extension: a softer heel)
             ground_x=_a([-1e3, 1e3]), ground_y=_a([0.0, 0.0]),  # flat (Appendix B)
         ),
-        pattern=_pattern(),
+        pattern=pattern,
         reflex=_reflex(),
         cerebellum=cerebellum,
         delays=_delays(),
         motor=MotorParams(tonic=jnp.zeros(9)),
-        standing=_standing_as_walking(cerebellum),
+        standing=_standing_as_walking(cerebellum, pattern),
         initial=_initial(),
         fall=FallParams(min_hip_height=_a(0.55), max_trunk_pitch=_a(np.deg2rad(60.0))),
         smoothing=Smoothing(eps=_a(1.0)),

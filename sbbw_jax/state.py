@@ -79,7 +79,7 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
       chosen so the stance foot is at rest), or "standing", Sect. 4.2's stance (ankles
       `standing_ankle`, knees and hips 0, both feet flat, at rest; enables the initiation pulse
       and the standing schedule, `sbbw_jax.standing`: the activation filters and cerebellar
-      filters start at the schedule's values).
+      filters start at the schedule's values, the pattern generator at `standing.phase`).
     """
     ini, cfg = params.initial, params.config
     if kind == "walking":
@@ -110,7 +110,7 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
         q=q, qd=qd,
         activation=tonic.astype(dtype),  # filters at the tonic drive's steady state
         cerebellum=params.cerebellum.f2 * estimate,  # x_cb = 0: no start-up kick
-        phase=params.pattern.phase0,
+        phase=params.standing.phase if kind == "standing" else params.pattern.phase0,
     )
     n = cfg.n_taps
     return ModelState(

@@ -20,7 +20,8 @@ def _scheduled(params, gk_scale=3.0):
     cb = params.cerebellum
     schedule = StandingParams(tonic=jnp.zeros(9).at[TA].set(0.05).at[SO].set(0.08),
                               gk=gk_scale * cb.gk, f2=0.5 * cb.f2,
-                              reference=cb.reference + jnp.asarray([-0.2, -0.1]))
+                              reference=cb.reference + jnp.asarray([-0.2, -0.1]),
+                              phase=params.pattern.phase0 + 0.1)
     onset = jnp.asarray(ONSET_STEPS * params.config.dt)
     return eqx.tree_at(lambda p: (p.standing, p.pattern.initiation_onset), params,
                        (schedule, onset))
@@ -39,6 +40,7 @@ def test_paper_schedule_is_the_walking_values(params):
     for name in ("gk", "f2", "reference"):
         np.testing.assert_array_equal(getattr(params.standing, name),
                                       getattr(params.cerebellum, name))
+    np.testing.assert_array_equal(params.standing.phase, params.pattern.phase0)
 
 
 def test_walking_start_ignores_the_schedule(params):
@@ -61,7 +63,8 @@ def test_standing_start_holds_the_schedule_until_its_trigger(params):
     assert all(not np.any(np.asarray(o.pulses)) for o in before)  # pattern generator off
     # phase held until the trigger, then advancing at f_PG
     dt, f = p.config.dt, float(p.pattern.frequency)
-    np.testing.assert_allclose(end.plant.phase - p.pattern.phase0, 60 * dt * f, rtol=0.02)
+    np.testing.assert_array_equal(state.plant.phase, p.standing.phase)
+    np.testing.assert_allclose(end.plant.phase - p.standing.phase, 60 * dt * f, rtol=0.02)
     assert any(np.any(np.asarray(o.pulses)) for o in after)
 
 
