@@ -1,9 +1,10 @@
 """P15: stopping from walking to a stable stand (the paper's model could not: a target).
 
 From the walking state at t_stop (3 cycles in, or half-way to the fall if the walk falls
-sooner), a stopping command schedule over 1 s, then 2 s of hold: eta_PG ramps linearly to 0
-over T_r, while tonic co-activation of (TA, SO, VA, GM) ramps in over the same time and
-x_com_ref shifts by dx. The 6 numbers (T_r, 4 tonic levels, dx) are fitted by a short CMA-ES
+sooner), a stopping command schedule over 1 s, then 2 s of hold: the walking values blend linearly
+over T_r into the set's standing schedule (`sbbw_jax.standing`: pattern generator off, the
+standing tonic drive, long-loop gains and references), while fitted offsets of the tonic drive
+of (TA, SO, VA, GM) (up to +-0.2 m) and of x_com_ref (+-0.1 m) ramp in over the same time. The 6 numbers (T_r, 4 tonic levels, dx) are fitted by a short CMA-ES
 (`cmaes.CMA`, ask/tell; each generation's population one vmapped rollout; `fit.fit_cmaes`
 cannot take a time-varying command from a mid-walk state). Cost: 10 + the time lost to the fall if
 it falls, else 10 x final COM speed^2 + mean qd^2 + 10 x trunk pitch^2 at the end.
@@ -16,7 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from sbbw_jax import analysis, report
+from sbbw_jax import analysis, report, standing
 from sbbw_jax import body as body_
 from sbbw_jax.constants import GM, SO, TA, VA
 from sbbw_jax.floquet import advance
@@ -34,16 +35,19 @@ def _extra(parser):
 
 
 def schedule(params, z, k):
-    """Params of segment k for search point z (traced)."""
+    """Params of segment k for search point z (traced): the walking values blended into the
+    set's standing schedule (`standing.scheduled`, pattern generator off) over T_r, plus
+    fitted offsets of tonic drive and x_com_ref (0 at z = 0)."""
     ramp = 0.2 + 1.0 * jax.nn.sigmoid(z[0])
     t = (k + 1) * SEG_S
     frac = jnp.clip(t / ramp, 0.0, 1.0)
-    tonic = params.motor.tonic
+    blended = standing.scheduled(params, frac)
+    tonic = blended.motor.tonic
     for j, m in enumerate(MUSCLES4):
-        tonic = tonic.at[m].add(frac * 0.2 * jax.nn.sigmoid(z[1 + j]))
-    ref = params.cerebellum.reference.at[0].add(frac * 0.1 * jnp.tanh(z[5]))
-    return eqx.tree_at(lambda p: (p.pattern.intensity, p.motor.tonic, p.cerebellum.reference),
-                       params, (params.pattern.intensity * (1 - frac), tonic, ref))
+        tonic = tonic.at[m].add(frac * 0.2 * jnp.tanh(z[1 + j]))
+    ref = blended.cerebellum.reference.at[0].add(frac * 0.1 * jnp.tanh(z[5]))
+    return eqx.tree_at(lambda p: (p.motor.tonic, p.cerebellum.reference), blended,
+                       (jnp.maximum(tonic, 0.0), ref))
 
 
 def stop_rollout(params, state, z, hold_steps, outputs=False):
@@ -140,7 +144,7 @@ def main(argv=None):
         "id": "P15", "result": "stopping to a stand",
         "paper": "the paper's model could NOT: a target to beat",
         "ours": (f"from t = {t_stop:.2f} s{'' if walked else ' (of a walk that falls)'}, best "
-                 f"schedule (eta_PG to 0 over {ramp:.2f} s): "
+                 f"schedule (walking to the standing schedule over {ramp:.2f} s): "
                  + ("stands still" if still else
                     f"fell at {tr['t'][n]:.2f} s" if not stood else
                     f"stays up, COM speed {final_speed:.2f} m/s at the end")),
