@@ -12,8 +12,17 @@ from sbbw_jax.human_data import winter_grf
 
 
 def biphasic(vertical: np.ndarray) -> dict:
-    """Two peaks > 1 BW with a dip < 1 BW between them, in a stance-phase curve [BW]."""
-    on = np.flatnonzero(vertical > 0.05)
+    """Two peaks > 1 BW with a dip < 1 BW between them, in a stance-phase curve [BW].
+
+    The stance is the first contiguous run above 0.05 BW: a cycle-averaged curve between heel
+    strikes also carries the next strike's loading in its last samples (100 % is the next
+    cycle's 0 %), which must not stretch the stance over the whole cycle and move its middle
+    into swing."""
+    above = np.asarray(vertical) > 0.05
+    on = np.flatnonzero(above)
+    if on.size:
+        off = np.flatnonzero(~above[on[0]:])
+        on = on[on < on[0] + off[0]] if off.size else on
     if on.size < 5:
         return {"first_peak_bw": None, "second_peak_bw": None, "dip_bw": None,
                 "biphasic": False}

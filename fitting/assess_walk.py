@@ -144,6 +144,7 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
         *[("7", f"smooth (eps {smooth[k]['eps']:g}) vs hard speed within 2 %",
            smooth[k]["relative_speed_difference"] if not smooth[k]["fell"] else
            f"smooth falls at {smooth[k]['fall_time_s']:.2f} s",
+           False if smooth[k]["fell"] else
            _ok(smooth[k]["relative_speed_difference"], lambda v: v <= 0.02))
           for k in ("smooth_own", "smooth_gradient")],
         ("8", "heel-first >= 90 %", walk["heel_first_fraction"],

@@ -261,6 +261,97 @@ def humanlike(traj, params, targets):
             + sum(w * terms[k] for k, w in HUMANLIKE_EXTRA.items()))
 
 
+def _after_landing_max(x, landing, start, width):
+    """(peak, mean): peak[i, leg] = max(x[i + start : i + start + width, leg]) of `x` (time, 2)
+    (windows past the end padded with x's last value), and its mean over the landings (i, leg)
+    of the (time, 2) bool `landing`."""
+    n = x.shape[0]
+    pad = jnp.broadcast_to(x[-1], (start + width, 2))
+    shifted = jnp.concatenate([x, pad])[start:start + n + width - 1]
+    peak = jax.lax.reduce_window(shifted, -jnp.inf, jax.lax.max, (width, 1), (1, 1), "VALID")
+    return peak, jnp.sum(landing * peak) / jnp.maximum(jnp.sum(landing), 1)
+
+
+LOADING_KNEE = 0.17  # rad: 10 deg, the least stance knee flexion asked for in loading response
+LOADING_WINDOW_S = 0.10  # s after the filtered landing: ~20 % of a 0.45 s stance
+
+
+def stance_knee_terms(traj, params) -> dict:
+    """Stance-knee and ground-force shortfalls (docs/notes/2026-12-12-stance-knee.md), 0 when met.
+
+    `knee_loading_short`: mean over landings of 10 deg minus the landing leg's peak knee
+    flexion in the first `LOADING_WINDOW_S` after its filtered landing [rad], floored at 0;
+    `knee_on_stop`: the larger of the two knees' time fraction pressing on a stop (> 1 N m),
+    what `assess_walk` reports as time on a stop when the knee is the worst joint;
+    `grf_steady_over`: peak vertical ground force under one foot after the first 2 s above
+    1.5 BW [BW] (`steady` sums both feet, which reads 2.5 BW where `assess_walk` reads 1.86);
+    `second_peak_short`: mean over landings of 1 BW minus that foot's peak vertical force in the
+    second half of a nominal stance (0.59 / 1.3 Hz) after each landing past 2 s [BW], floored
+    at 0 (P6's second peak).
+    """
+    c = _common(traj, params)
+    dt = params.config.dt
+    landing = _landing_events(c["stance"], c["alive"])
+    knee = traj.q[:, [4, 7]]
+    window = int(round(LOADING_WINDOW_S / dt))
+    peaks, _ = _after_landing_max(knee, landing, 0, window)
+    n_landings = jnp.maximum(jnp.sum(landing), 1)
+    knee_short = jnp.sum(landing * jax.nn.relu(LOADING_KNEE - peaks)) / n_landings
+    on_stop = jnp.abs(traj.limit_torque[:, :, 1]) > 1.0  # (time, leg) knees
+    knee_on_stop = jnp.max(jnp.sum(c["w"][:, None] * on_stop, axis=0)) / jnp.maximum(c["n"], 1)
+    n = traj.t.shape[0]
+    after_start = jnp.arange(n) * dt > 2.0
+    foot = traj.ground_force[:, :, 1].reshape(n, 2, 2).sum(axis=2) / BODY_WEIGHT
+    grf = jnp.max((c["w"] * after_start)[:, None] * foot)  # per foot, as assess_walk reads it
+    half = int(round(0.5 * 0.59 / 1.3 / dt))  # at the nominal f_PG (static window)
+    second, _ = _after_landing_max(foot * c["w"][:, None], landing, half, half)
+    late_landing = landing & after_start[:, None]
+    second_short = (jnp.sum(late_landing * jax.nn.relu(1.0 - second))
+                    / jnp.maximum(jnp.sum(late_landing), 1))
+    return {"knee_loading_short": knee_short, "knee_on_stop": knee_on_stop,
+            "grf_steady_over": jax.nn.relu(grf - 1.5), "second_peak_short": second_short}
+
+
+def keep_terms(traj, params) -> dict:
+    """Hinges on targets the shipped set meets, 0 inside a margin of the acceptance band:
+    `speed`: |mean speed of the second half - 1.21| beyond 0.04 m/s; `pitch`: max trunk pitch
+    beyond 9.7 deg [rad]; `hip`: peak hip torque beyond 147 N m [/100 N m]; `swing_knee`: mean
+    swing knee peak below 51 deg [rad]."""
+    c = _common(traj, params)
+    n = traj.t.shape[0]
+    late = (jnp.arange(n) >= n // 2) & c["alive"]
+    speed = jnp.sum(late * traj.com_velocity[:, 0]) / jnp.maximum(jnp.sum(late), 1)
+    pitch = jnp.max(jnp.abs(traj.q[:, 2]) * c["w"])
+    hip = jnp.max(jnp.abs(traj.muscle_torque[..., 2]) * c["w"][:, None])
+    lag = int(round(1.0 / 1.3 / params.config.dt))
+    n_periods = n // lag
+    knee = traj.q[: n_periods * lag, [4, 7]].reshape(n_periods, lag, 2)
+    alive_period = c["alive"][: n_periods * lag].reshape(n_periods, lag).all(axis=1)
+    knee_peak = jnp.sum(alive_period[:, None] * jnp.max(knee, axis=1)) / jnp.maximum(
+        2 * jnp.sum(alive_period), 1)
+    return {"speed": jax.nn.relu(jnp.abs(speed - SPEED) - 0.04),
+            "pitch": jax.nn.relu(pitch - jnp.deg2rad(9.7)),
+            "hip": jax.nn.relu(hip - 147.0) / 100.0,
+            "swing_knee": jax.nn.relu(jnp.deg2rad(51.0) - knee_peak)}
+
+
+# Stage 8b's weights; stage 8a (attempt 1 of the stance-knee notes) had grf_steady_over 5.
+KNEE_WEIGHTS = {"knee_loading_short": 20.0, "knee_on_stop": 5.0, "grf_steady_over": 15.0,
+                "second_peak_short": 3.0}
+KEEP_WEIGHTS = {"speed": 100.0, "pitch": 100.0, "hip": 20.0, "swing_knee": 30.0}
+
+
+def humanlike_knee(traj, params, targets):
+    """Stage 8 cost: `humanlike` plus the stance-knee and ground-force shortfalls
+    (`stance_knee_terms`, `KNEE_WEIGHTS`) and hinges that keep the targets `humanlike`'s set
+    meets (`keep_terms`, `KEEP_WEIGHTS`)."""
+    knee = stance_knee_terms(traj, params)
+    keep = keep_terms(traj, params)
+    return (humanlike(traj, params, targets)
+            + sum(KNEE_WEIGHTS[k] * knee[k] for k in KNEE_WEIGHTS)
+            + sum(KEEP_WEIGHTS[k] * keep[k] for k in KEEP_WEIGHTS))
+
+
 def run_stage(params, name, term, seconds, generations, out, resume, sigma0):
     problem = fit.make_problem(params, trainables(params), {name: 1.0},
                                extra_terms={name: term})

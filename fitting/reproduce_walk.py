@@ -72,7 +72,8 @@ def main(argv=None):
     for name, seconds, cost, generations, sigma, seed in STAGES:
         n = max(1, round(generations * args.scale))
         start = time.time()
-        knobs = search_walk.search(seconds, cost, n, knobs, sigma, seed, out / f"{name}.npy")
+        knobs = search_walk.search(seconds, cost, n, knobs, sigma, seed, out / f"{name}.npy",
+                                   n_free=search_walk.ORIGINAL_KNOBS)
         histories[name] = json.loads((out / f"{name}.history.json").read_text())
         stages.append({"stage": name, "horizon_s": seconds, "cost": cost.__name__,
                        "generations": n, "wall_s": round(time.time() - start, 1),
@@ -81,7 +82,7 @@ def main(argv=None):
               file=sys.stderr, flush=True)
     search_walk.export(knobs, out)
     plot_curves(out, histories)
-    shipped = np.load(SHIPPED_KNOBS)
+    shipped = search_walk.load_knobs(SHIPPED_KNOBS)
     summary = {"total_wall_s": round(time.time() - t0, 1), "stages": stages,
                "knob_distance_to_shipped": {
                    "max_abs_unit": float(np.max(np.abs(knobs - shipped))),

@@ -1,7 +1,10 @@
 """The exploratory gait search that produced the shipped `walk` set (2026-12-12).
 
-CMA-ES stages in a unit cube of 32 knobs (log scale for the loop gains), population 24, hard
-mode, each generation one vmapped batch:
+CMA-ES stages in a unit cube of knobs (log scale for the loop gains), population 24, hard
+mode, each generation one vmapped batch. Stages 1-6 searched the first 32 knobs
+(`ORIGINAL_KNOBS`); four knee-flexor knobs were appended later (tonic BFS and GC, the LOA
+pulse's VA and BFS entries, all starting at 0), and `load_knobs` pads a 32-knob record with
+their start values, so an old record exports the same set:
 
 1. 5 s horizon, `fit_walk.stepping` cost, seed 0, sigma 0.15, from the stage-0 start
    (`fit_walk.starting_params`: W_PG rescaled to physiological torques, planted start);
@@ -13,6 +16,9 @@ mode, each generation one vmapped batch:
 6. `--refine` stage 3, `fit_walk.humanlike`, 20 s, seed 6, sigma 0.03, 100 generations: the
    shipped set (records/...-stage6-humanlike.npy). Stages 4-5 and the lesion-aware run
    (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
+8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
+   loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
+   sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -26,6 +32,9 @@ Usage:
       --stage3 120 --out fitting/out/refine
   python fitting/search_walk.py --refine fitting/out/refine/quality.npy --cost humanlike \
       --seconds 20 --stage3 100 --sigma3 0.03 --seed3 6 --out fitting/out/humanlike
+  python fitting/search_walk.py --refine \
+      fitting/records/2026-12-12-search-walk-stage6-humanlike.npy --cost humanlike_knee \
+      --seconds 20 --stage3 N --sigma3 0.03 --seed3 8 [--robust 0.002] --out fitting/out/knee
   python fitting/search_walk.py --export KNOBS.npy --out DIR  # knobs -> walk.json
 """
 
@@ -43,7 +52,7 @@ from cmaes import CMA
 
 import sbbw_jax
 from sbbw_jax import fit, sweep
-from sbbw_jax.constants import GC, GM, IP, SO, TA, VA
+from sbbw_jax.constants import BFS, GC, GM, IP, LOA, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import fit_walk  # noqa: E402
@@ -83,10 +92,19 @@ def knobs():
         ("th_hip", 0.2, 1.2, 0.55, _knob(lambda p: p.reflex.threshold, 2)),
         ("th_ankle", 0.0, 0.5, 0.35, _knob(lambda p: p.reflex.threshold, 0)),
     ]
+    # Knee-flexor knobs (2026-12-12, docs/notes/2026-12-12-stance-knee.md), appended so that
+    # a 32-knob record keeps its meaning (`load_knobs` pads it with these start values):
+    # tonic BFS and GC, and the loading-response (LOA) pulse's VA and BFS entries, which
+    # stage 0 leaves at 0 (only GM carries LOA).
+    rows += [(f"tonic_{name}", 0.0, 0.3, 0.0, _knob(lambda p: p.motor.tonic, i))
+             for name, i in (("BFS", BFS), ("GC", GC))]
+    rows += [(f"W_{m}_{LOA}", 0.0, 0.4, 0.0, _knob(lambda p: p.pattern.synergy, (m, LOA)))
+             for m in (VA, BFS)]
     return rows
 
 
 KNOBS = knobs()
+ORIGINAL_KNOBS = 32  # the knobs of stages 1-6 and of their records
 IS_LOG = np.array([k[0] in LOG_SCALE for k in KNOBS])
 LOWER = np.array([k[1] for k in KNOBS])
 UPPER = np.array([k[2] for k in KNOBS])
@@ -102,8 +120,19 @@ def to_unit(values):
     return (_scaled(np.asarray(values)) - lo) / (hi - lo)
 
 
+def load_knobs(path):
+    """A knob record as a unit-cube point of `len(KNOBS)`: a shorter record (one saved before
+    knobs were appended to `knobs()`) is padded with the unit-cube start values of the knobs
+    it lacks, which leave the model as the record's own search saw it."""
+    u = np.asarray(np.load(path), dtype=float)
+    if u.shape[0] > len(KNOBS):
+        raise ValueError(f"{path}: {u.shape[0]} knobs, more than the {len(KNOBS)} of knobs()")
+    start = to_unit([k[3] for k in KNOBS])
+    return np.concatenate([u, start[u.shape[0]:]])
+
+
 def params_at(u):
-    """The model parameters at unit-cube point u (32,)."""
+    """The model parameters at unit-cube point u (`len(KNOBS)`,)."""
     lo, hi = jnp.asarray(_scaled(LOWER)), jnp.asarray(_scaled(UPPER))
     v = lo + jnp.clip(u, 0, 1) * (hi - lo)
     v = jnp.where(IS_LOG, jnp.exp(v), v)
@@ -136,14 +165,24 @@ def slow_survival(p):
     return _survival(p, sweep.grid_members(p, axes))
 
 
-def evaluator(seconds, cost, lesions=False, slow=False):
+def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized); with
-    `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down."""
+    `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down. With
+    `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
+    scaled by 1 + `robust`: a gait that only walks on one rounding of its rollout (the search
+    is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept."""
+    def rollout_cost(p):
+        traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
+        return cost(traj, p, None)
+
     def one(u):
         p = params_at(u)
-        traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
-        total = cost(traj, p, None)
+        total = rollout_cost(p)
+        if robust:
+            nudged = eqx.tree_at(lambda q: q.initial.planted_hip_speed, p,
+                                 p.initial.planted_hip_speed * (1.0 + robust))
+            total = jnp.maximum(total, rollout_cost(nudged))
         if lesions:
             total = total + VARIANT_WEIGHT * jnp.sum(lesion_survival(p))
         if slow:
@@ -152,16 +191,26 @@ def evaluator(seconds, cost, lesions=False, slow=False):
     return jax.jit(jax.vmap(one))
 
 
-def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False):
-    cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, bounds=np.array([[0, 1]] * len(KNOBS)),
-              seed=seed, population_size=24)
-    evaluate, best, t0 = evaluator(seconds, cost, lesions, slow), (np.inf, None), time.time()
+def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False,
+           n_free=None, robust=0.0):
+    """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
+    point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
+    searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
+    1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
+    mean = np.asarray(mean, dtype=float)
+    full = np.concatenate([mean, to_unit([k[3] for k in KNOBS])[mean.shape[0]:]])
+    n_free = len(KNOBS) if n_free is None else n_free
+    fixed = full[n_free:]
+    cma = CMA(mean=np.clip(full[:n_free], 0.01, 0.99), sigma=sigma,
+              bounds=np.array([[0, 1]] * n_free), seed=seed, population_size=24)
+    evaluate = evaluator(seconds, cost, lesions, slow, robust)
+    best, t0 = (np.inf, None), time.time()
     history = []
     for g in range(generations):
-        xs = np.stack([cma.ask() for _ in range(cma.population_size)])
+        xs = np.stack([np.concatenate([cma.ask(), fixed]) for _ in range(cma.population_size)])
         c = np.asarray(evaluate(jnp.asarray(xs)))
         c = np.where(np.isfinite(c), c, 1e3)
-        cma.tell(list(zip(xs, c)))
+        cma.tell(list(zip(xs[:, :n_free], c)))
         if c.min() < best[0]:
             best = (float(c.min()), xs[int(np.argmin(c))])
             np.save(out, best[1])
@@ -169,6 +218,7 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, sl
                         "generation_min": float(c.min())})
         pathlib.Path(out).with_suffix(".history.json").write_text(json.dumps(history))
         print(f"gen {g} {time.time() - t0:.0f} s best {best[0]:.4f}", file=sys.stderr, flush=True)
+        np.save(pathlib.Path(out).with_suffix(".mean.npy"), np.concatenate([cma.mean, fixed]))
     return best[1]
 
 
@@ -197,25 +247,29 @@ def main(argv=None):
     parser.add_argument("--export", metavar="KNOBS.npy", help="only write walk.json from knobs")
     parser.add_argument("--refine", metavar="KNOBS.npy",
                         help="skip stages 1-2: refine from KNOBS with --cost over --seconds")
-    parser.add_argument("--cost", choices=["quality", "steady", "humanlike"], default="quality")
+    parser.add_argument("--cost", choices=["quality", "steady", "humanlike", "humanlike_knee"],
+                        default="quality")
     parser.add_argument("--seconds", type=float, default=10.0, help="refinement horizon [s]")
     parser.add_argument("--stage3", type=int, default=100, help="refinement generations")
     parser.add_argument("--sigma3", type=float, default=0.04)
     parser.add_argument("--seed3", type=int, default=2)
     parser.add_argument("--lesions", action="store_true",
                         help="refinement also penalizes lesioned variants that keep walking")
+    parser.add_argument("--robust", type=float, default=0.0, metavar="EPS",
+                        help="refinement cost: the worse of each point and a copy with the "
+                             "planted hip speed x (1 + EPS)")
     parser.add_argument("--slow", action="store_true",
                         help="refinement also penalizes a slow (f 0.8, eta 0.9) variant's falls")
     args = parser.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.export:
-        export(np.load(args.export), out)
+        export(load_knobs(args.export), out)
         return
     if args.refine:
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
-                       np.load(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
-                       lesions=args.lesions, slow=args.slow)
+                       load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
+                       lesions=args.lesions, slow=args.slow, robust=args.robust)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])
