@@ -49,6 +49,7 @@ def main(argv=None):
         "ours": (f"{len(durations)} complete cycle(s)"
                  + (f", {analysis.fell_text(m)}" if m["fell"] else "")
                  + (f"; cycle durations {', '.join(f'{d:.2f}' for d in durations[:6])} s"
+                    f"; speeds {', '.join(f'{v:.2f}' for v in speeds[:6])} m/s"
                     if durations else "")),
         "verdict": verdict,
         "criterion": "at least 4 complete cycles; from the 3rd cycle on, cycle durations vary "
@@ -57,6 +58,9 @@ def main(argv=None):
         "cycle_durations_s": durations, "cycle_speeds_mps": speeds,
         "metrics": {k: m[k] for k in ("speed_mps", "cycles", "fell", "fall_time_s",
                                       "distance_m")},
+        "notes": [f"The set stands on its standing schedule until the trigger at "
+                  f"{float(run.params.pattern.initiation_onset):g} s (`sbbw_jax.standing`), "
+                  f"then walks on its walking values with the IP pulse."],
     })
 
 
