@@ -1,10 +1,6 @@
-"""One CMA-ES stage in a unit cube and the command line, shared by the start-up searches
-(`search_standing.py`, `search_initiation.py`).
-
-`run(evaluate, mean, sigma, seed, generations, out, name)`: each generation is one call of
-`evaluate` (a jitted, vmapped map of unit-cube points (n, d) to (cost (n,), diagnostic (n,)));
-the best knobs go to `OUT/NAME.npy` and the cost history (per generation: wall time, best so
-far, the generation's best and its diagnostic) to `OUT/NAME.history.json`.
+"""One CMA-ES stage in a unit cube (`run`: each generation one call of a jitted, vmapped
+evaluator), shared by `search_walk.py` and the start-up searches, and the start-up searches'
+command line (`main`).
 """
 
 import argparse
@@ -22,31 +18,55 @@ import sbbw_jax
 POPULATION = 16
 
 
-def run(evaluate, mean, sigma: float, seed: int, generations: int, out: pathlib.Path,
-        name: str, diagnostic: str = "diagnostic") -> np.ndarray:
-    """Minimize `evaluate` from `mean`; returns the best unit-cube point seen, the start
-    included."""
-    cma = CMA(mean=np.clip(mean, 0.01, 0.99), sigma=sigma, seed=seed,
-              bounds=np.array([[0.0, 1.0]] * len(mean)), population_size=POPULATION)
-    t0 = time.time()
-    # the start itself competes (a batch of copies: no second compilation)
-    cost, _ = map(np.asarray, evaluate(jnp.asarray(np.repeat(mean[None], POPULATION, 0))))
-    best, history = (float(cost[0]) if np.isfinite(cost[0]) else np.inf, np.asarray(mean)), []
-    np.save(out / f"{name}.npy", best[1])
+def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib.Path, *,
+        population: int = POPULATION, n_free: int | None = None, start_competes: bool = True,
+        diagnostic: str | None = None, save_mean: bool = False) -> np.ndarray:
+    """Minimize `evaluate` from unit-cube point `mean`; returns the best point seen.
+
+    `evaluate` maps points (n, d) to costs (n,), or with `diagnostic` to (costs, values) whose
+    value for the generation's best is logged under that name. Only the first `n_free`
+    coordinates are searched (default: all); the rest stay at `mean`'s. `start_competes`: the
+    start itself is evaluated first (a batch of copies: no second compilation) and returned if
+    nothing beats it. The best point goes to `path`, the cost history (per generation: wall
+    time, best so far, the generation's best) to `path` with suffix `.history.json` and, with
+    `save_mean`, the CMA-ES mean to suffix `.mean.npy`.
+    """
+    path, mean = pathlib.Path(path), np.asarray(mean, dtype=float)
+    n_free = len(mean) if n_free is None else n_free
+    fixed = mean[n_free:]
+    cma = CMA(mean=np.clip(mean[:n_free], 0.01, 0.99), sigma=sigma, seed=seed,
+              bounds=np.array([[0.0, 1.0]] * n_free), population_size=population)
+
+    def costs(xs):
+        out = evaluate(jnp.asarray(xs))
+        cost, extra = (out, None) if diagnostic is None else out
+        cost = np.asarray(cost)
+        return np.where(np.isfinite(cost), cost, 1e3), extra
+
+    t0, best, history = time.time(), (np.inf, None), []
+    if start_competes:
+        cost = costs(np.repeat(mean[None], population, 0))[0]
+        best = (float(cost[0]) if cost[0] < 1e3 else np.inf, mean)
+        np.save(path, mean)
     for g in range(generations):
-        xs = np.stack([cma.ask() for _ in range(cma.population_size)])
-        cost, extra = map(np.asarray, evaluate(jnp.asarray(xs)))
-        cost = np.where(np.isfinite(cost), cost, 1e3)
-        cma.tell(list(zip(xs, cost)))
+        xs = np.stack([np.concatenate([cma.ask(), fixed]) for _ in range(population)])
+        cost, extra = costs(xs)
+        cma.tell(list(zip(xs[:, :n_free], cost)))
         i = int(np.argmin(cost))
         if cost[i] < best[0]:
             best = (float(cost[i]), xs[i])
-            np.save(out / f"{name}.npy", xs[i])
-        history.append({"generation": g, "wall_s": time.time() - t0, "best": best[0],
-                        "generation_min": float(cost[i]), diagnostic: float(extra[i])})
-        (out / f"{name}.history.json").write_text(json.dumps(history))
-        print(f"{name} gen {g} {time.time() - t0:.0f} s best {best[0]:.4f} "
-              f"({diagnostic} {extra[i]:.3g})", file=sys.stderr, flush=True)
+            np.save(path, xs[i])
+        entry = {"generation": g, "wall_s": time.time() - t0, "best": best[0],
+                 "generation_min": float(cost[i])}
+        if diagnostic is not None:
+            entry[diagnostic] = float(np.asarray(extra)[i])
+        history.append(entry)
+        path.with_suffix(".history.json").write_text(json.dumps(history))
+        if save_mean:
+            np.save(path.with_suffix(".mean.npy"), np.concatenate([cma.mean, fixed]))
+        note = "" if diagnostic is None else f" ({diagnostic} {entry[diagnostic]:.3g})"
+        print(f"{path.stem} gen {g} {entry['wall_s']:.0f} s best {best[0]:.4f}{note}",
+              file=sys.stderr, flush=True)
     return best[1]
 
 

@@ -68,15 +68,13 @@ def unsteadiness(trajectory, dt: float, period: float):
     return jnp.mean((v - v.mean()) ** 2) / jnp.maximum(v.mean() ** 2, 0.01)
 
 
-def evaluator(base, fixed=None):
+def evaluator(base):
     """Batched (cost, fraction of time up) of unit-cube points: `fit_walk.gait` plus
-    `STEADY_WEIGHT` x `unsteadiness`. With `fixed` (unit-cube values of the last knobs), the
-    points hold only the first knobs."""
+    `STEADY_WEIGHT` x `unsteadiness`."""
     dt, period = float(base.config.dt), 1.0 / float(base.pattern.frequency)
-    tail = jnp.zeros(0) if fixed is None else jnp.asarray(fixed)
 
     def one(u):
-        p = with_pulse(base, jnp.concatenate([u, tail]))
+        p = with_pulse(base, u)
         tr = sbbw_jax.simulate(p, sbbw_jax.initial_state(p, "standing"), SECONDS)
         cost = fit_walk.gait(tr, p, None) + STEADY_WEIGHT * unsteadiness(tr, dt, period)
         return cost, jnp.mean(tr.status == 0)
@@ -104,12 +102,11 @@ def export(base, u, out: pathlib.Path, ship: bool):
 def search(base, out: pathlib.Path, scale: float = 1.0):
     """Stage A: the pulse knobs, the phases held at the set's; stage B: all knobs from A
     (`scale` x `GENERATIONS` each)."""
-    start, n = start_point(base), max(1, round(scale * GENERATIONS))
-    pulse = cma_stage.run(evaluator(base, fixed=start[N_PULSE:]), start[:N_PULSE], 0.3, 0, n,
-                          out, "stageA", diagnostic="up_fraction")
-    return cma_stage.run(evaluator(base), np.concatenate([pulse, start[N_PULSE:]]), 0.15, 1, n,
-                         out, "stageB", diagnostic="up_fraction")
-
+    evaluate, n = evaluator(base), max(1, round(scale * GENERATIONS))
+    pulse = cma_stage.run(evaluate, start_point(base), 0.3, 0, n, out / "stageA.npy",
+                          n_free=N_PULSE, diagnostic="up_fraction")
+    return cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy",
+                         diagnostic="up_fraction")
 
 if __name__ == "__main__":
     cma_stage.main(__doc__, "fitting/out/initiation", search, export)

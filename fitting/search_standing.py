@@ -103,8 +103,8 @@ def search(base, stage, mean, out: pathlib.Path, scale: float = 1.0):
     `OUT/stageX.npy`)."""
     cfg = STAGES[stage]
     return cma_stage.run(evaluator(base, cfg["ankles"], cfg["seconds"]), mean, cfg["sigma"],
-                         cfg["seed"], max(1, round(scale * cfg["generations"])), out,
-                         f"stage{stage}", diagnostic="worst_start_up")
+                         cfg["seed"], max(1, round(scale * cfg["generations"])),
+                         out / f"stage{stage}.npy", diagnostic="worst_start_up")
 
 
 def export(base, u, out: pathlib.Path, ship: bool):

@@ -39,22 +39,20 @@ Usage:
 """
 
 import argparse
-import json
 import pathlib
 import sys
-import time
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from cmaes import CMA
 
 import sbbw_jax
 from sbbw_jax import fit, sweep
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import cma_stage  # noqa: E402
 import fit_walk  # noqa: E402
 
 START = fit_walk.starting_params()
@@ -199,27 +197,9 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, sl
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
     mean = np.asarray(mean, dtype=float)
     full = np.concatenate([mean, to_unit([k[3] for k in KNOBS])[mean.shape[0]:]])
-    n_free = len(KNOBS) if n_free is None else n_free
-    fixed = full[n_free:]
-    cma = CMA(mean=np.clip(full[:n_free], 0.01, 0.99), sigma=sigma,
-              bounds=np.array([[0, 1]] * n_free), seed=seed, population_size=24)
-    evaluate = evaluator(seconds, cost, lesions, slow, robust)
-    best, t0 = (np.inf, None), time.time()
-    history = []
-    for g in range(generations):
-        xs = np.stack([np.concatenate([cma.ask(), fixed]) for _ in range(cma.population_size)])
-        c = np.asarray(evaluate(jnp.asarray(xs)))
-        c = np.where(np.isfinite(c), c, 1e3)
-        cma.tell(list(zip(xs[:, :n_free], c)))
-        if c.min() < best[0]:
-            best = (float(c.min()), xs[int(np.argmin(c))])
-            np.save(out, best[1])
-        history.append({"generation": g, "wall_s": time.time() - t0, "best": best[0],
-                        "generation_min": float(c.min())})
-        pathlib.Path(out).with_suffix(".history.json").write_text(json.dumps(history))
-        print(f"gen {g} {time.time() - t0:.0f} s best {best[0]:.4f}", file=sys.stderr, flush=True)
-        np.save(pathlib.Path(out).with_suffix(".mean.npy"), np.concatenate([cma.mean, fixed]))
-    return best[1]
+    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust), full, sigma, seed,
+                         generations, out, population=24, n_free=n_free, start_competes=False,
+                         save_mean=True)
 
 
 EXPORT_EPS = 0.3  # smoothing.eps of an exported set: smooth and hard speeds agree within 1 %

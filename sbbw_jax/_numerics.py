@@ -76,8 +76,6 @@ def safe_divide(numerator, denominator, fallback=0.0):
     return jnp.where(nonzero, numerator / jnp.where(nonzero, denominator, 1.0), fallback)
 
 
-
-
 def einsum(subscripts: str, *operands):
     """`jnp.einsum` for the model's tiny contractions (explicit `->` output, each index once
     per operand), as one broadcast product and one sum; under `vmap`, `jnp.einsum` itself.
