@@ -4,6 +4,8 @@ Measures, on this machine and in one run:
 
 - our rollout of `--seconds` (default 10 s) as one jitted `lax.scan`: steps/s and real-time
   factor, for the final state only and with the whole trajectory recorded (`simulate`);
+- the same rollouts under XLA's default runtime (`SBBW_JAX_XLA_CPU=0`: the loop run as a graph
+  of small kernels, not compiled as one function; `sbbw_jax/_xla_cpu.py`), the baseline;
 - vmapped batches (default 16, 128, 1024 environments) of `--batch-seconds`: env-steps/s;
 - the reverse-mode gradient of a gait cost (-(final COM x) + mean squared trunk pitch, smooth
   thresholds) through `--seconds`, from the paper's walking start and from a standing start
@@ -122,7 +124,8 @@ def worker_forward(args):
     dtype = state.t.dtype
     n = n_steps_for(params, args.seconds)
     drive = drive_sequence(None, n, dtype)
-    result = {"dtype": str(dtype), "dt": params.config.dt, "steps": n, "seconds": args.seconds}
+    result = {"dtype": str(dtype), "dt": params.config.dt, "steps": n, "seconds": args.seconds,
+              "loop_as_one_function": sbbw_jax._xla_cpu.hoisting_enabled()}
 
     def final_state(p, s, d):
         return rollout(p, s, d, n)[0]
@@ -137,6 +140,8 @@ def worker_forward(args):
     compiled, result["compile_trajectory_s"] = _compile(jax, trajectory, params, state, drive)
     t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
     result["trajectory_steps_per_s"] = n / t
+    if args.rollout_only:
+        return result
 
     # Batches: vmap over initial states (joint speeds perturbed), final state only.
     nb = n_steps_for(params, args.batch_seconds)
@@ -290,7 +295,7 @@ WORKERS = {"forward": worker_forward, "gradient": worker_gradient, "mujoco": wor
 # ------------------------------------------------------------------------------------------
 
 
-def _spawn(kind, args, extra=()):
+def _spawn(kind, args, extra=(), env_extra=None):
     cmd = [sys.executable, __file__, "--worker", kind, "--seconds", str(args.seconds),
            "--batch-seconds", str(args.batch_seconds), "--repeats", str(args.repeats),
            "--batches", *map(str, args.batches), "--dt", str(args.dt),
@@ -298,6 +303,11 @@ def _spawn(kind, args, extra=()):
     env = dict(os.environ)
     if kind in ("mujoco",):
         env.pop("XLA_FLAGS", None)
+    env.update(env_extra or {})
+    if env.get("SBBW_JAX_XLA_CPU") == "0":  # this process's import of sbbw_jax added the flag
+        from sbbw_jax import _xla_cpu
+
+        env["XLA_FLAGS"] = env.get("XLA_FLAGS", "").replace(_xla_cpu.FLAG, "").strip()
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, env=env,
@@ -346,6 +356,7 @@ def _table(results, args):
 
     for dtype in args.dtypes:
         f = results.get(f"forward_{dtype}", {})
+        base = results.get(f"baseline_{dtype}", {})
         g = results.get(f"gradient_{dtype}", {})
         if "error" in f:
             rows.append((f"[{dtype}] forward worker failed", f["error"], "", "", ""))
@@ -359,7 +370,21 @@ def _table(results, args):
                 (f"[{dtype}] rollout {args.seconds:g} s, trajectory recorded",
                  f.get("trajectory_steps_per_s"), "steps/s",
                  ratio(f.get("trajectory_steps_per_s"), mj1) + " MuJoCo-C 1 thr", ""),
+                (f"[{dtype}] loop compiled as one function (sbbw_jax._xla_cpu)",
+                 str(f.get("loop_as_one_function")), "", "", ""),
             ]
+            if base and "error" not in base:
+                bsps = base.get("rollout_steps_per_s")
+                rows += [
+                    (f"[{dtype}] baseline: rollout, XLA's default runtime", bsps, "steps/s",
+                     ratio(sps, bsps) + " speed-up", ""),
+                    (f"[{dtype}] baseline: trajectory recorded",
+                     base.get("trajectory_steps_per_s"), "steps/s",
+                     ratio(f.get("trajectory_steps_per_s"), base.get("trajectory_steps_per_s"))
+                     + " speed-up", ""),
+                    (f"[{dtype}] baseline: compile rollout", base.get("compile_rollout_s"), "s",
+                     "", ""),
+                ]
             for b in args.batches:
                 v = f.get(f"batch{b}_env_steps_per_s")
                 rows.append((f"[{dtype}] vmap batch {b}, {args.batch_seconds:g} s", v,
@@ -454,6 +479,9 @@ def main(argv=None):
     parser.add_argument("--skip-mujoco", action="store_true")
     parser.add_argument("--skip-mjx", action="store_true")
     parser.add_argument("--skip-gradient", action="store_true")
+    parser.add_argument("--skip-baseline", action="store_true",
+                        help="skip the rollout under XLA's default runtime (SBBW_JAX_XLA_CPU=0)")
+    parser.add_argument("--rollout-only", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true",
                         help="2 s rollouts, 0.2 s batches, 3 repeats (a smoke run)")
     parser.add_argument("--json", default=None, help="also write all numbers to this file")
@@ -475,6 +503,12 @@ def main(argv=None):
     for dtype in args.dtypes:
         print(f"running forward ({dtype}) ...", file=sys.stderr, flush=True)
         results[f"forward_{dtype}"] = _spawn("forward", args, ("--dtype", dtype))
+        if not args.skip_baseline:
+            print(f"running the baseline rollout ({dtype}, XLA's default runtime) ...",
+                  file=sys.stderr, flush=True)
+            results[f"baseline_{dtype}"] = _spawn("forward", args,
+                                                  ("--dtype", dtype, "--rollout-only"),
+                                                  {"SBBW_JAX_XLA_CPU": "0"})
         if not args.skip_gradient:
             print(f"running gradient ({dtype}) ...", file=sys.stderr, flush=True)
             results[f"gradient_{dtype}"] = _spawn("gradient", args, ("--dtype", dtype))

@@ -2,6 +2,12 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
+from . import _xla_cpu
+
+_xla_cpu.apply()  # before any submodule creates an array (JAX reads XLA_FLAGS once)
+
+# isort: split
+
 from .dynamics import ContinuousState as ContinuousState
 from .dynamics import vector_field as vector_field
 from .metrics import gait_metrics as gait_metrics

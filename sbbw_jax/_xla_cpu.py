@@ -1,0 +1,51 @@
+"""The one XLA CPU compiler setting that makes a rollout fast: compile its loop as one function.
+
+XLA's CPU runtime runs each step of a `lax.scan` as a graph of about a hundred small kernels
+("thunks"), dispatched one by one through a thread pool; for a step this small the dispatch,
+not the arithmetic, is most of the time. XLA's small-while-loop hoisting pass instead compiles
+a whole loop into a single function, but only for loops that access fewer bytes than
+`xla_cpu_small_while_loop_byte_threshold` (default 1 kB) and contain no dot, convolution,
+scatter or custom call. A single rollout of the model is such a loop; raising the threshold
+to `BYTE_THRESHOLD` makes it about 1.9x faster (float64) and compiles it faster
+(docs/notes/performance.md, v10). Vmapped batches and reverse-mode passes, which contain
+dots or scatters, are left to the default runtime.
+
+The setting is an XLA flag, read once when JAX creates its CPU backend, so it is added to
+`XLA_FLAGS` when `sbbw_jax` is imported, unless:
+- the environment variable `SBBW_JAX_XLA_CPU` is `0` (leave `XLA_FLAGS` alone), or
+- `XLA_FLAGS` already sets `--xla_backend_extra_options` (the user's own value stands), or
+- JAX's backends already exist (the flag would be ignored; `hoisting_enabled()` says so).
+
+It changes no result beyond floating-point roundoff (the loop's code comes from another
+emitter): the shipped walk, float64, differs by 1e-15 in q after 1 s and 1.5e-10 after 10 s
+(the gait amplifies roundoff about e-fold per second; both runs walk the 30 s).
+"""
+
+import os
+
+BYTE_THRESHOLD = 100_000_000  # bytes a loop may access and still be compiled as one function
+_OPTION = "xla_cpu_small_while_loop_byte_threshold"
+FLAG = f"--xla_backend_extra_options={_OPTION}={BYTE_THRESHOLD}"
+
+
+def _backends_exist() -> bool:
+    try:
+        from jax._src import xla_bridge
+    except ImportError:  # pragma: no cover - layout of a future JAX
+        return False
+    return bool(getattr(xla_bridge, "backends_are_initialized", lambda: False)())
+
+
+def apply() -> None:
+    """Add the flag to `XLA_FLAGS` where that still has an effect (see the module docstring)."""
+    if os.environ.get("SBBW_JAX_XLA_CPU", "1") == "0":
+        return
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_backend_extra_options" in flags or _backends_exist():
+        return
+    os.environ["XLA_FLAGS"] = f"{flags} {FLAG}".strip()
+
+
+def hoisting_enabled() -> bool:
+    """Whether this process's XLA compiles small loops as one function (the flag is set)."""
+    return _OPTION in os.environ.get("XLA_FLAGS", "")

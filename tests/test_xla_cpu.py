@@ -1,0 +1,55 @@
+"""The XLA CPU setting that compiles a rollout's loop as one function (`sbbw_jax._xla_cpu`)."""
+
+import os
+
+import jax
+import jax.numpy as jnp
+
+import sbbw_jax
+from sbbw_jax import _xla_cpu
+from sbbw_jax.simulate import drive_sequence, rollout
+
+
+def test_this_process_compiles_the_rollout_loop_as_one_function(params):
+    """Importing sbbw_jax set the flag, and this jaxlib honours it: the scan is hoisted."""
+    assert _xla_cpu.hoisting_enabled()
+    state = sbbw_jax.initial_state(params)
+    n = 8
+    drive = drive_sequence(None, n, state.t.dtype)
+    text = jax.jit(lambda s: rollout(params, s, drive, n)[0].plant.q).lower(state).compile() \
+        .as_text()
+    assert "xla_cpu_small_call" in text
+
+
+def test_apply_adds_the_flag_once(monkeypatch):
+    monkeypatch.setattr(_xla_cpu, "_backends_exist", lambda: False)
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_fast_math=false")
+    monkeypatch.delenv("SBBW_JAX_XLA_CPU", raising=False)
+    _xla_cpu.apply()
+    _xla_cpu.apply()
+    assert os.environ["XLA_FLAGS"] == f"--xla_cpu_enable_fast_math=false {_xla_cpu.FLAG}"
+
+
+def test_apply_leaves_xla_flags_alone_when_asked_or_when_too_late(monkeypatch):
+    monkeypatch.setattr(_xla_cpu, "_backends_exist", lambda: False)
+    monkeypatch.setenv("XLA_FLAGS", "")
+    monkeypatch.setenv("SBBW_JAX_XLA_CPU", "0")
+    _xla_cpu.apply()
+    assert os.environ["XLA_FLAGS"] == ""
+
+    monkeypatch.delenv("SBBW_JAX_XLA_CPU")
+    own = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=5"
+    monkeypatch.setenv("XLA_FLAGS", own)  # the user's own extra options stand
+    _xla_cpu.apply()
+    assert os.environ["XLA_FLAGS"] == own
+
+    monkeypatch.setenv("XLA_FLAGS", "")
+    monkeypatch.setattr(_xla_cpu, "_backends_exist", lambda: True)  # JAX already read the flags
+    _xla_cpu.apply()
+    assert os.environ["XLA_FLAGS"] == ""
+    assert not _xla_cpu.hoisting_enabled()
+
+
+def test_backends_exist_in_a_process_that_has_computed():
+    jnp.zeros(1).block_until_ready()
+    assert _xla_cpu._backends_exist()
