@@ -6,7 +6,9 @@ Measures, on this machine and in one run:
   factor, for the final state only and with the whole trajectory recorded (`simulate`);
 - the same rollouts under XLA's default runtime (`SBBW_JAX_XLA_CPU=0`: the loop run as a graph
   of small kernels, not compiled as one function; `sbbw_jax/_xla_cpu.py`), the baseline;
-- vmapped batches (default 16, 128, 1024 environments) of `--batch-seconds`: env-steps/s;
+- vmapped batches (default 16, 128, 1024 environments) of `--batch-seconds`: env-steps/s, on
+  JAX's one CPU device and split over one CPU device per core
+  (`--xla_force_host_platform_device_count`, each device a slice of the batch);
 - the reverse-mode gradient of a gait cost (-(final COM x) + mean squared trunk pitch, smooth
   thresholds) through `--seconds`, from the paper's walking start and from a standing start
   with tonic TA/SO co-activation: time relative to the forward cost, XLA's peak buffer size and
@@ -115,6 +117,7 @@ def worker_forward(args):
     jax = _jax_setup(args.dtype)
     import equinox as eqx
     import jax.numpy as jnp
+    import numpy as np
 
     import sbbw_jax
     from sbbw_jax.simulate import drive_sequence, n_steps_for, rollout
@@ -133,29 +136,40 @@ def worker_forward(args):
     def trajectory(p, s, d):
         return rollout(p, s, d, n)
 
-    compiled, result["compile_rollout_s"] = _compile(jax, final_state, params, state, drive)
-    t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
-    result["rollout_steps_per_s"] = n / t
-    result["rollout_rtf"] = args.seconds / t
-    compiled, result["compile_trajectory_s"] = _compile(jax, trajectory, params, state, drive)
-    t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
-    result["trajectory_steps_per_s"] = n / t
+    if not args.batches_only:
+        compiled, result["compile_rollout_s"] = _compile(jax, final_state, params, state, drive)
+        t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
+        result["rollout_steps_per_s"] = n / t
+        result["rollout_rtf"] = args.seconds / t
+        compiled, result["compile_trajectory_s"] = _compile(jax, trajectory, params, state,
+                                                            drive)
+        t = _timed(lambda: jax.block_until_ready(compiled(params, state, drive)), args.repeats)
+        result["trajectory_steps_per_s"] = n / t
     if args.rollout_only:
         return result
 
-    # Batches: vmap over initial states (joint speeds perturbed), final state only.
+    # Batches: vmap over initial states (joint speeds perturbed), final state only; split over
+    # the devices JAX sees (one slice each) when there are several.
+    devices = jax.devices()
+    sharding = jax.sharding.NamedSharding(jax.sharding.Mesh(np.asarray(devices), ("batch",)),
+                                          jax.sharding.PartitionSpec("batch"))
+    result["devices"] = len(devices)
     nb = n_steps_for(params, args.batch_seconds)
     bdrive = drive_sequence(None, nb, dtype)
     for batch in args.batches:
         noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, 9), dtype)
         states = jax.vmap(lambda e: eqx.tree_at(lambda s: s.plant.qd, state,
                                                 state.plant.qd + e))(noise)
+        if len(devices) > 1:
+            states = jax.device_put(states, sharding)
         fn = jax.vmap(lambda s: rollout(params, s, bdrive, nb)[0])
         compiled, compile_s = _compile(jax, fn, states)
         t = _timed(lambda: jax.block_until_ready(compiled(states)),
                    max(1, args.repeats if batch <= 128 else args.repeats // 2))
         result[f"batch{batch}_env_steps_per_s"] = batch * nb / t
         result[f"batch{batch}_compile_s"] = compile_s
+    if args.batches_only:
+        return result
 
     # Arithmetic ceiling: XLA's FLOP count of one step against a measured matmul rate.
     step_compiled = jax.jit(lambda p, s: sbbw_jax.step(p, s)).lower(params, state).compile()
@@ -385,11 +399,18 @@ def _table(results, args):
                     (f"[{dtype}] baseline: compile rollout", base.get("compile_rollout_s"), "s",
                      "", ""),
                 ]
+            sharded = results.get(f"sharded_{dtype}", {})
             for b in args.batches:
                 v = f.get(f"batch{b}_env_steps_per_s")
                 rows.append((f"[{dtype}] vmap batch {b}, {args.batch_seconds:g} s", v,
                              "env-steps/s", ratio(v, mj2) + " MuJoCo-C 2 thr",
                              ">= 5x" if b == 1024 else ""))
+                v2 = sharded.get(f"batch{b}_env_steps_per_s")
+                if v2:
+                    rows.append((f"[{dtype}] vmap batch {b}, split over "
+                                 f"{sharded.get('devices')} CPU devices", v2, "env-steps/s",
+                                 ratio(v2, mj2) + " MuJoCo-C 2 thr",
+                                 ">= 5x" if b == 1024 else ""))
             rows += [
                 (f"[{dtype}] compile: rollout", f.get("compile_rollout_s"), "s", "", "< 15 s"),
                 (f"[{dtype}] compile: rollout + trajectory", f.get("compile_trajectory_s"),
@@ -481,7 +502,10 @@ def main(argv=None):
     parser.add_argument("--skip-gradient", action="store_true")
     parser.add_argument("--skip-baseline", action="store_true",
                         help="skip the rollout under XLA's default runtime (SBBW_JAX_XLA_CPU=0)")
+    parser.add_argument("--skip-sharded", action="store_true",
+                        help="skip the batches split over one CPU device per core")
     parser.add_argument("--rollout-only", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--batches-only", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true",
                         help="2 s rollouts, 0.2 s batches, 3 repeats (a smoke run)")
     parser.add_argument("--json", default=None, help="also write all numbers to this file")
@@ -509,6 +533,14 @@ def main(argv=None):
             results[f"baseline_{dtype}"] = _spawn("forward", args,
                                                   ("--dtype", dtype, "--rollout-only"),
                                                   {"SBBW_JAX_XLA_CPU": "0"})
+        if not args.skip_sharded and (os.cpu_count() or 1) > 1:
+            print(f"running batches split over {os.cpu_count()} CPU devices ({dtype}) ...",
+                  file=sys.stderr, flush=True)
+            count = f"--xla_force_host_platform_device_count={os.cpu_count()}"
+            flags = f"{os.environ.get('XLA_FLAGS', '')} {count}".strip()
+            results[f"sharded_{dtype}"] = _spawn("forward", args,
+                                                 ("--dtype", dtype, "--batches-only"),
+                                                 {"XLA_FLAGS": flags})
         if not args.skip_gradient:
             print(f"running gradient ({dtype}) ...", file=sys.stderr, flush=True)
             results[f"gradient_{dtype}"] = _spawn("gradient", args, ("--dtype", dtype))
