@@ -70,17 +70,24 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
     return best[1]
 
 
-def main(doc: str, default_out: str, search, export, argv=None):
+def main(doc: str, default_out: str, search, export, argv=None, alternatives=None):
     """Command line of a start-up search: `search(base, out) -> knobs` then
     `export(base, knobs, out, ship=False)`, or with `--export KNOBS.npy` only the export
-    (`--ship`: into the package)."""
+    (`--ship`: into the package). `alternatives`: {flag: (help, search)}, searches the flag
+    runs in place of `search`."""
     parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--params", default="walk", help="the set whose start is searched")
     parser.add_argument("--out", default=default_out)
     parser.add_argument("--export", metavar="KNOBS.npy", help="only write the set from knobs")
     parser.add_argument("--ship", action="store_true",
                         help="with --export: copy the set into sbbw_jax/data/params")
+    alternatives = alternatives or {}
+    for flag, (text, _) in alternatives.items():
+        parser.add_argument(flag, action="store_true", help=text)
     args = parser.parse_args(argv)
+    for flag, (_, other) in alternatives.items():
+        if getattr(args, flag.lstrip("-").replace("-", "_")):
+            search = other
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     base = sbbw_jax.load_params(args.params)

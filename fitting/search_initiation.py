@@ -4,15 +4,20 @@ From `initial_state(p, "standing")` the set stands on its schedule (`sbbw_jax.st
 until the trigger at `ONSET_S`; then the walking values apply, the pattern generator starts
 and the extra IP pulse fires (`pattern.initiation_amplitude`, `initiation_duration`,
 `initiation_leg` and `standing.phase`, where the pattern generator starts: the searched knobs;
-the walking values stay as they are). Cost:
+the walking values stay as they are), and the launch (`sbbw_jax.standing.launch`: a forward
+lean of the standing COM reference before the trigger, a decaying trunk lean and eta_PG boost
+after it; fields of `params.standing`). Cost:
 `fit_walk.gait` (survival, step-backed distance and the P3-P6 gait targets over the second
 half) of a `SECONDS` rollout, hard mode, plus `STEADY_WEIGHT` x the spread of the per-cycle
 speed from the third cycle after the trigger on. CMA-ES, 60 generations each: stage A, the
 pulse alone (sigma 0.3, seed 0, phases held at the set's), from the set's current pulse; stage
-B, pulse and phases (sigma 0.15, seed 1) from A's best.
+B, pulse and phases (sigma 0.15, seed 1) from A's best; stages C (sigma 0.1, seed 3) and D
+(sigma 0.08, seed 4, from C's best), all knobs with the launch's, from B's best (with
+`--launch`: from the set's own pulse), the launch seeded at `LAUNCH_SEED` if the set has none.
 
 Usage:
   python fitting/search_initiation.py --params walk --out fitting/out/initiation
+  python fitting/search_initiation.py --params walk --launch --out fitting/out/launch
   python fitting/search_initiation.py --params walk --export KNOBS.npy --out DIR [--ship]
 """
 
@@ -39,6 +44,19 @@ KNOBS = (("initiation_amplitude", 0.0, 3.0), ("initiation_duration", 0.05, 0.6),
          ("initiation_leg_right", 0.0, 1.0), ("initiation_leg_left", 0.0, 1.0),
          ("standing_phase_right", 0.0, 1.0), ("standing_phase_left", 0.0, 1.0))
 N_PULSE = 4  # the first knobs: the pulse itself
+N_PHASED = len(KNOBS)  # stage B: the pulse and the phases
+# The launch (`sbbw_jax.standing.launch`, fields of `params.standing`): stages C and D. The
+# sizes are forward only, from 0 (no launch, exactly, at the cube's lower face).
+LAUNCH_KNOBS = (("lean", 0.0, 0.2), ("lean_time", 0.05, 1.0), ("launch_pitch", 0.0, 0.2),
+                ("launch_intensity", 0.0, 0.3), ("launch_time", 0.1, 2.0))
+# Where stage C starts a set without a launch (all sizes 0): a small forward lean and trunk
+# lean (from the probes of the notebook's session 4; CMA-ES from no launch found nothing).
+LAUNCH_SEED = {"lean": 0.03, "lean_time": 0.3, "launch_pitch": 0.1, "launch_intensity": 0.0,
+               "launch_time": 2.0}
+KNOBS = KNOBS + LAUNCH_KNOBS
+SIZES = ("lean", "launch_pitch", "launch_intensity")  # all 0: no launch
+LAUNCH_UNITS = (("lean", "m"), ("lean_time", "s"), ("launch_pitch", "rad"),
+                ("launch_intensity", "(relative eta_PG boost)"), ("launch_time", "s"))
 LOWER = np.array([k[1] for k in KNOBS])
 UPPER = np.array([k[2] for k in KNOBS])
 
@@ -46,16 +64,19 @@ UPPER = np.array([k[2] for k in KNOBS])
 def with_pulse(base, u):
     """`base` with its trigger at `ONSET_S` and the initiation pulse at unit-cube point u."""
     v = jnp.asarray(LOWER) + jnp.clip(u, 0, 1) * jnp.asarray(UPPER - LOWER)
+    launch = [name for name, _, _ in LAUNCH_KNOBS]
     return eqx.tree_at(
         lambda p: (p.pattern.initiation_onset, p.pattern.initiation_amplitude,
-                   p.pattern.initiation_duration, p.pattern.initiation_leg, p.standing.phase),
-        base, (jnp.asarray(ONSET_S), v[0], v[1], v[2:4], v[4:6]))
+                   p.pattern.initiation_duration, p.pattern.initiation_leg, p.standing.phase,
+                   *(getattr(p.standing, name) for name in launch)),
+        base, (jnp.asarray(ONSET_S), v[0], v[1], v[2:4], v[4:6], *v[N_PHASED:]))
 
 
 def start_point(base) -> np.ndarray:
     pattern = base.pattern
     values = [float(pattern.initiation_amplitude), float(pattern.initiation_duration),
-              *np.asarray(pattern.initiation_leg), *np.asarray(base.standing.phase) % 1.0]
+              *np.asarray(pattern.initiation_leg), *np.asarray(base.standing.phase) % 1.0,
+              *(float(getattr(base.standing, name)) for name, _, _ in LAUNCH_KNOBS)]
     return (np.asarray(values) - LOWER) / (UPPER - LOWER)
 
 
@@ -81,9 +102,17 @@ def evaluator(base):
     return jax.jit(jax.vmap(one))
 
 
+def padded(base, u) -> np.ndarray:
+    """Knobs `u`, a record of the first len(u) `KNOBS` (older records hold fewer), completed
+    with the set's own values (`start_point`)."""
+    u = np.asarray(u, dtype=float)
+    return np.concatenate([u, start_point(base)[u.size:]])
+
+
 def export(base, u, out: pathlib.Path, ship: bool):
-    """Write `OUT/walk.json` (base with the pulse at u) and `OUT/initiation.changes.txt`."""
-    params = with_pulse(base, jnp.asarray(u))
+    """Write `OUT/walk.json` (base with the pulse and launch at u, `padded`) and
+    `OUT/initiation.changes.txt`."""
+    params = with_pulse(base, jnp.asarray(padded(base, u)))
     sbbw_jax.save_params(params, out / "walk.json")
     p = params.pattern
     text = ("Initiation pulse (Sect. 4.2) found by fitting/search_initiation.py "
@@ -93,7 +122,10 @@ def export(base, u, out: pathlib.Path, ship: bool):
             f"initiation_duration: {float(p.initiation_duration):.6g} s\n"
             f"initiation_leg: {np.asarray(p.initiation_leg).round(6).tolist()}\n"
             f"standing.phase (the pattern generator's start) [cycles]: "
-            f"{np.asarray(params.standing.phase).round(6).tolist()}\n")
+            f"{np.asarray(params.standing.phase).round(6).tolist()}\n"
+            "launch (sbbw_jax.standing.launch; paper_params: none, sizes 0):\n"
+            + "".join(f"standing.{name}: {float(getattr(params.standing, name)):.6g} {unit}\n"
+                      for name, unit in LAUNCH_UNITS))
     (out / "initiation.changes.txt").write_text(text)
     if ship:
         shipping.ship_set(out / "walk.json", text)
@@ -105,8 +137,30 @@ def search(base, out: pathlib.Path, scale: float = 1.0):
     evaluate, n = evaluator(base), max(1, round(scale * GENERATIONS))
     pulse = cma_stage.run(evaluate, start_point(base), 0.3, 0, n, out / "stageA.npy",
                           n_free=N_PULSE, diagnostic="up_fraction")
-    return cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy",
+    phased = cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy",
+                           n_free=N_PHASED, diagnostic="up_fraction")
+    return search_launch(base, out, scale, phased, evaluate)
+
+
+def search_launch(base, out: pathlib.Path, scale: float = 1.0, start=None, evaluate=None):
+    """Stage C: all knobs, the launch's included (sigma 0.1, seed 3), from `start` (default:
+    the set's own knobs, with `LAUNCH_SEED` for a set without a launch); stage D: the same from
+    C's best (sigma 0.08, seed 4). `scale` x `GENERATIONS` each."""
+    evaluate = evaluator(base) if evaluate is None else evaluate
+    start = start_point(base) if start is None else np.asarray(start, dtype=float)
+    launch = slice(N_PHASED, None)
+    if not np.any([float(getattr(base.standing, name)) for name in SIZES]):
+        seed = np.asarray([LAUNCH_SEED[name] for name, _, _ in LAUNCH_KNOBS])
+        start = start.copy()
+        start[launch] = (seed - LOWER[launch]) / (UPPER[launch] - LOWER[launch])
+    n = max(1, round(scale * GENERATIONS))
+    launched = cma_stage.run(evaluate, start, 0.1, 3, n, out / "stageC.npy",
+                             diagnostic="up_fraction")
+    return cma_stage.run(evaluate, launched, 0.08, 4, n, out / "stageD.npy",
                          diagnostic="up_fraction")
 
+
 if __name__ == "__main__":
-    cma_stage.main(__doc__, "fitting/out/initiation", search, export)
+    cma_stage.main(__doc__, "fitting/out/initiation", search, export,
+                   alternatives={"--launch": ("only stages C and D, from the set's pulse",
+                                              search_launch)})

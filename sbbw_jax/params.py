@@ -197,13 +197,21 @@ class StandingParams(eqx.Module):
     """The standing schedule (Sect. 4.2; the abstract's "scheduled cerebrocerebellar
     interaction", `sbbw_jax.standing`): the values a standing start uses until its trigger
     (`pattern.initiation_onset`) in place of `motor.tonic` and the cerebellar `gk`, `f2` and
-    `reference`; the pattern generator is off and its phase held meanwhile."""
+    `reference`; the pattern generator is off and its phase held meanwhile. Then the launch
+    into walking (`standing.launch`): a forward lean before the trigger, a decaying trunk lean
+    and eta_PG boost after it."""
 
     tonic: Float[Array, "9"]  # m of activation, per muscle (both legs)
     gk: Float[Array, "2"]  # (COM, trunk) channel gains, as `cerebellum.gk`
     f2: Float[Array, "2"]  # s, as `cerebellum.f2`
     reference: Float[Array, "2"]  # (x_com_ref [m], trunk pitch [rad]), as `cerebellum.reference`
     phase: Float[Array, "2"]  # cycles, each leg's pattern-generator phase until the trigger
+    # The launch (`sbbw_jax.standing.launch`; all sizes 0: none).
+    lean: Scalar  # m, forward offset of the standing x_com_ref reached at the trigger
+    lean_time: Scalar  # s, > 0: the lean ramps in linearly over this time before the trigger
+    launch_pitch: Scalar  # rad, forward offset of the trunk-pitch reference at the trigger
+    launch_intensity: Scalar  # relative boost of eta_PG at the trigger (> -1)
+    launch_time: Scalar  # s, > 0: both decay as exp(-(t - onset) / launch_time)
 
 
 class InitialParams(eqx.Module):
@@ -470,7 +478,9 @@ def _standing_as_walking(cerebellum: CerebellumParams,
     """No schedule: the paper gives none, so standing uses the walking values (tonic 0) and
     the pattern generator starts from the walking start's phases."""
     return StandingParams(tonic=jnp.zeros(9), gk=cerebellum.gk, f2=cerebellum.f2,
-                          reference=cerebellum.reference, phase=pattern.phase0)
+                          reference=cerebellum.reference, phase=pattern.phase0,
+                          lean=_a(0.0), lean_time=_a(0.3), launch_pitch=_a(0.0),
+                          launch_intensity=_a(0.0), launch_time=_a(1.0))  # no launch
 
 
 def paper_params(config: Config | None = None) -> ModelParams:

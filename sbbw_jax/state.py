@@ -97,7 +97,7 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
     else:
         raise ValueError(f"kind must be 'walking' or 'standing', got {kind!r}")
     dtype = jnp.result_type(float)
-    params = standing.scheduled(params, standing.weight(params, jnp.zeros(()), initiation))
+    params = standing.at(params, jnp.zeros(()), initiation)
     kin = body_.kinematics(params.body, q, qd)
     anchors = ContactState(anchor=kin.position[7:, 0], slipping=jnp.zeros(4))
     tactile = contact.tactile(params.contact, params.smoothing, cfg.hard,

@@ -125,7 +125,7 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
     **Returns:** `(new_state, StepOutput)`. Once a trajectory has fallen (or become
     non-finite) the state is frozen and `status` says why; time keeps advancing.
     """
-    params = standing.scheduled(params, standing.weight(params, state.t, state.initiation))
+    params = standing.at(params, state.t, state.initiation)
     cfg, sm = params.config, params.smoothing
     drive = Drive() if drive is None else drive
     plant = state.plant

@@ -192,7 +192,8 @@ def _delay_rule(name):
 POSITIVE = ["body.mass", "body.inertia", "body.thigh_length", "body.shank_length",
             "body.trunk_com_height", "body.trunk_length", "muscles.l_eq", "muscles.k_pass",
             "muscles.rho", "contact.k_y", "contact.k_x", "contact.heel_pad",
-            "joint_limits.stiffness", "pattern.frequency", "fall.min_hip_height", "smoothing.eps"]
+            "joint_limits.stiffness", "pattern.frequency", "fall.min_hip_height", "smoothing.eps",
+            "standing.lean_time", "standing.launch_time"]
 NON_NEGATIVE = ["body.gravity", "muscles.b_pass", "muscles.active_ratio", "muscles.alpha",
                 "muscles.beta", "muscles.gamma", "contact.b_y", "contact.b_x", "contact.mu_s",
                 "contact.mu_k", "contact.tactile_threshold", "joint_limits.damping",
@@ -228,6 +229,16 @@ RULES: list[Rule] = [
                    f"delays.efferent) <= config.max_delay = {p.config.max_delay:g} s (one-hot "
                    f"rows pick the joint whose delay the muscle uses)"),
     Rule("fall.max_trunk_pitch", lambda v, p: (v > 0) & (v <= np.pi), lambda p: "in (0, pi] rad"),
+    Rule("standing.lean", lambda v, p: (v >= p.body.heel[0]) & (v <= p.body.toe[0]),
+         lambda p: f"within the foot, [body.heel[0], body.toe[0]] = [{float(p.body.heel[0]):.4g}, "
+                   f"{float(p.body.toe[0]):.4g}] m (a lean of the COM reference past the foot "
+                   f"is a fall)"),
+    Rule("standing.launch_pitch",
+         lambda v, p: (v > -p.fall.max_trunk_pitch) & (v < p.fall.max_trunk_pitch),
+         lambda p: f"|launch_pitch| < fall.max_trunk_pitch = "
+                   f"{float(p.fall.max_trunk_pitch):.4g} rad"),
+    Rule("standing.launch_intensity", lambda v, p: v > -1,
+         lambda p: "> -1 (eta_PG times 1 + launch_intensity must stay >= 0)"),
 ]
 
 

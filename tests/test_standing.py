@@ -3,13 +3,13 @@ long-loop gains, with the pattern generator off, until the trigger; a walking st
 sees it."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
 from sbbw_jax import standing
 from sbbw_jax.constants import SO, TA
-from sbbw_jax.params import StandingParams
 
 STEP = eqx.filter_jit(sbbw_jax.step)
 ONSET_STEPS = 40  # the trigger at 20 ms, before any cortical command reaches a muscle
@@ -18,13 +18,12 @@ ONSET_STEPS = 40  # the trigger at 20 ms, before any cortical command reaches a 
 def _scheduled(params, gk_scale=3.0):
     """`params` with a distinct standing schedule and its trigger at `ONSET_STEPS`."""
     cb = params.cerebellum
-    schedule = StandingParams(tonic=jnp.zeros(9).at[TA].set(0.05).at[SO].set(0.08),
-                              gk=gk_scale * cb.gk, f2=0.5 * cb.f2,
-                              reference=cb.reference + jnp.asarray([-0.2, -0.1]),
-                              phase=params.pattern.phase0 + 0.1)
+    schedule = (jnp.zeros(9).at[TA].set(0.05).at[SO].set(0.08), gk_scale * cb.gk, 0.5 * cb.f2,
+                cb.reference + jnp.asarray([-0.2, -0.1]), params.pattern.phase0 + 0.1)
     onset = jnp.asarray(ONSET_STEPS * params.config.dt)
-    return eqx.tree_at(lambda p: (p.standing, p.pattern.initiation_onset), params,
-                       (schedule, onset))
+    return eqx.tree_at(lambda p: (p.standing.tonic, p.standing.gk, p.standing.f2,
+                                  p.standing.reference, p.standing.phase,
+                                  p.pattern.initiation_onset), params, (*schedule, onset))
 
 
 def _run(params, state, n):
@@ -84,3 +83,70 @@ def test_smooth_switch_is_half_at_the_trigger(params):
     np.testing.assert_allclose(standing.weight(smooth, onset, 1.0), 0.5)
     assert float(standing.weight(smooth, onset - 1.0, 0.0)) == 0.0  # walking start
     assert float(standing.weight(params, onset - 1e-3, 1.0)) == 1.0  # hard, before the trigger
+
+
+def _launched(params, onset=0.5, lean=0.1, lean_time=0.2, pitch=0.08, intensity=0.2,
+              decay=0.5):
+    """`params` with its trigger at `onset` [s] and a launch of the given sizes."""
+    return eqx.tree_at(
+        lambda p: (p.pattern.initiation_onset, p.standing.lean, p.standing.lean_time,
+                   p.standing.launch_pitch, p.standing.launch_intensity, p.standing.launch_time),
+        params, tuple(jnp.asarray(v) for v in (onset, lean, lean_time, pitch, intensity, decay)))
+
+
+def test_launch_schedule_at_given_times(params):
+    p = _launched(params)
+
+    def values(t, initiation=1.0):
+        w = standing.weight(p, jnp.asarray(t), initiation)
+        return np.asarray(standing.launch(p, jnp.asarray(t), initiation, w))
+
+    # the lean ramps in over the last 0.2 s before the trigger; nothing after it
+    np.testing.assert_allclose(values(0.2), [0.0, 0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(values(0.4), [0.05, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(values(0.499), [0.0995, 0.0, 0.0], atol=1e-5)
+    # after the trigger: trunk pitch and eta_PG boosts decay with the 0.5 s time constant
+    np.testing.assert_allclose(values(0.5001), [0.0, 0.08, 0.2], rtol=1e-3, atol=1e-7)
+    np.testing.assert_allclose(values(1.0), [0.0, 0.08 / np.e, 0.2 / np.e], rtol=1e-5,
+                               atol=1e-7)
+    # a walking start never launches
+    for t in (0.2, 0.45, 0.6, 2.0):
+        np.testing.assert_array_equal(values(t, 0.0), [0.0, 0.0, 0.0])
+    # the values in force: the standing COM reference leans forward, then the walking trunk
+    # reference and eta_PG are raised
+    lean, after = standing.at(p, jnp.asarray(0.4), 1.0), standing.at(p, jnp.asarray(1.0), 1.0)
+    np.testing.assert_allclose(lean.cerebellum.reference,
+                               p.standing.reference + jnp.asarray([0.05, 0.0]), atol=1e-6)
+    np.testing.assert_allclose(after.cerebellum.reference,
+                               p.cerebellum.reference + jnp.asarray([0.0, 0.08 / np.e]),
+                               atol=1e-6)
+    np.testing.assert_allclose(after.pattern.intensity,
+                               p.pattern.intensity * (1 + 0.2 / np.e), rtol=1e-6)
+
+
+def test_default_launch_leaves_the_schedule_bit_identical(params):
+    p = eqx.tree_at(lambda q: q.pattern.initiation_onset, params, jnp.asarray(0.5))
+    assert float(p.standing.lean) == float(p.standing.launch_pitch) == 0.0
+    assert float(p.standing.launch_intensity) == 0.0
+    for t, initiation in ((0.1, 1.0), (0.45, 1.0), (0.6, 1.0), (3.0, 1.0), (0.6, 0.0)):
+        w = standing.weight(p, jnp.asarray(t), initiation)
+        with_launch = standing.at(p, jnp.asarray(t), initiation)
+        without = standing.scheduled(p, w)
+        for a, b in zip(jax.tree_util.tree_leaves(with_launch),
+                        jax.tree_util.tree_leaves(without), strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_launch_moves_a_standing_rollout_but_not_a_walking_one(params):
+    p = _launched(_scheduled(params), onset=ONSET_STEPS * params.config.dt, lean_time=0.01)
+    off = eqx.tree_at(lambda q: (q.standing.lean, q.standing.launch_pitch,
+                                 q.standing.launch_intensity), p,
+                      (jnp.asarray(0.0), jnp.asarray(0.0), jnp.asarray(0.0)))
+    n = ONSET_STEPS + 40
+    walk_on, _ = _run(p, sbbw_jax.initial_state(p), n)
+    walk_off, _ = _run(off, sbbw_jax.initial_state(off), n)
+    np.testing.assert_array_equal(walk_on.plant.q, walk_off.plant.q)
+    np.testing.assert_array_equal(walk_on.plant.cerebellum, walk_off.plant.cerebellum)
+    stand_on, _ = _run(p, sbbw_jax.initial_state(p, "standing"), n)
+    stand_off, _ = _run(off, sbbw_jax.initial_state(off, "standing"), n)
+    assert np.abs(np.asarray(stand_on.plant.cerebellum - stand_off.plant.cerebellum)).max() > 1e-6

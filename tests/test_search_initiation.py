@@ -1,0 +1,45 @@
+"""fitting/search_initiation.py: the launch knobs appended after the pulse's keep a set
+without a launch exactly without one, and old (shorter) records still export."""
+
+import pathlib
+import sys
+
+import numpy as np
+
+import sbbw_jax
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "fitting"))
+import search_initiation as si  # noqa: E402
+
+
+def test_the_sets_own_point_has_no_launch_exactly():
+    base = sbbw_jax.load_params("walk")
+    p = si.with_pulse(base, si.start_point(base))
+    for name in si.SIZES:
+        assert float(getattr(p.standing, name)) == 0.0
+    np.testing.assert_allclose(p.pattern.initiation_amplitude,
+                               base.pattern.initiation_amplitude, rtol=1e-6)
+    np.testing.assert_allclose(p.standing.phase, base.standing.phase, atol=1e-6)
+
+
+def test_launch_knobs_set_the_launch_fields():
+    base = sbbw_jax.load_params("walk")
+    u = si.start_point(base)
+    u[si.N_PHASED:] = 0.5  # the middle of each launch range
+    p = si.with_pulse(base, u)
+    for name, lo, hi in si.LAUNCH_KNOBS:
+        np.testing.assert_allclose(getattr(p.standing, name), 0.5 * (lo + hi), rtol=1e-6)
+
+
+def test_a_six_knob_record_is_padded_with_the_sets_values(tmp_path):
+    base = sbbw_jax.load_params("walk")
+    old = np.full(si.N_PHASED, 0.3)
+    u = si.padded(base, old)
+    assert u.shape == (len(si.KNOBS),)
+    np.testing.assert_array_equal(u[:si.N_PHASED], old)
+    np.testing.assert_array_equal(u[si.N_PHASED:], si.start_point(base)[si.N_PHASED:])
+    si.export(base, old, tmp_path, ship=False)
+    p = sbbw_jax.load_params(tmp_path / "walk.json")
+    assert float(p.standing.lean) == 0.0
+    assert "standing.lean: 0 m" in (tmp_path / "initiation.changes.txt").read_text()
