@@ -11,9 +11,10 @@ after it; fields of `params.standing`). Cost:
 half) of a `SECONDS` rollout, hard mode, plus `STEADY_WEIGHT` x the spread of the per-cycle
 speed from the third cycle after the trigger on. CMA-ES, 60 generations each: stage A, the
 pulse alone (sigma 0.3, seed 0, phases held at the set's), from the set's current pulse; stage
-B, pulse and phases (sigma 0.15, seed 1) from A's best; stages C (sigma 0.1, seed 3) and D
-(sigma 0.08, seed 4, from C's best), all knobs with the launch's, from B's best (with
-`--launch`: from the set's own pulse), the launch seeded at `LAUNCH_SEED` if the set has none.
+B, pulse and phases (sigma 0.15, seed 1) from A's best (the launch held at the set's). With
+`--launch` instead: stages C (sigma 0.1, seed 3) and D (sigma 0.08, seed 4, from C's best),
+all knobs with the launch's, from the set's own, the launch seeded at `LAUNCH_SEED` if the set
+has none (the shipped set has none: session 4 of the notebook did not ship one).
 
 Usage:
   python fitting/search_initiation.py --params walk --out fitting/out/initiation
@@ -132,27 +133,25 @@ def export(base, u, out: pathlib.Path, ship: bool):
 
 
 def search(base, out: pathlib.Path, scale: float = 1.0):
-    """Stage A: the pulse knobs, the phases held at the set's; stage B: all knobs from A
-    (`scale` x `GENERATIONS` each)."""
+    """Stage A: the pulse knobs, the phases held at the set's; stage B: pulse and phases from
+    A (`scale` x `GENERATIONS` each); the launch stays the set's."""
     evaluate, n = evaluator(base), max(1, round(scale * GENERATIONS))
     pulse = cma_stage.run(evaluate, start_point(base), 0.3, 0, n, out / "stageA.npy",
                           n_free=N_PULSE, diagnostic="up_fraction")
-    phased = cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy",
-                           n_free=N_PHASED, diagnostic="up_fraction")
-    return search_launch(base, out, scale, phased, evaluate)
+    return cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy", n_free=N_PHASED,
+                         diagnostic="up_fraction")
 
 
 def search_launch(base, out: pathlib.Path, scale: float = 1.0, start=None, evaluate=None):
-    """Stage C: all knobs, the launch's included (sigma 0.1, seed 3), from `start` (default:
-    the set's own knobs, with `LAUNCH_SEED` for a set without a launch); stage D: the same from
-    C's best (sigma 0.08, seed 4). `scale` x `GENERATIONS` each."""
+    """Stage C: all knobs, the launch's included (sigma 0.1, seed 3), from unit-cube point
+    `start` (default: the set's own knobs, with `LAUNCH_SEED` for a set without a launch);
+    stage D: the same from C's best (sigma 0.08, seed 4). `scale` x `GENERATIONS` each."""
     evaluate = evaluator(base) if evaluate is None else evaluate
-    start = start_point(base) if start is None else np.asarray(start, dtype=float)
-    launch = slice(N_PHASED, None)
-    if not np.any([float(getattr(base.standing, name)) for name in SIZES]):
-        seed = np.asarray([LAUNCH_SEED[name] for name, _, _ in LAUNCH_KNOBS])
-        start = start.copy()
-        start[launch] = (seed - LOWER[launch]) / (UPPER[launch] - LOWER[launch])
+    if start is None:
+        start, launch = start_point(base), slice(N_PHASED, None)
+        if not np.any([float(getattr(base.standing, name)) for name in SIZES]):
+            seed = np.asarray([LAUNCH_SEED[name] for name, _, _ in LAUNCH_KNOBS])
+            start[launch] = (seed - LOWER[launch]) / (UPPER[launch] - LOWER[launch])
     n = max(1, round(scale * GENERATIONS))
     launched = cma_stage.run(evaluate, start, 0.1, 3, n, out / "stageC.npy",
                              diagnostic="up_fraction")

@@ -43,3 +43,21 @@ def test_a_six_knob_record_is_padded_with_the_sets_values(tmp_path):
     p = sbbw_jax.load_params(tmp_path / "walk.json")
     assert float(p.standing.lean) == 0.0
     assert "standing.lean: 0 m" in (tmp_path / "initiation.changes.txt").read_text()
+
+
+def _flat(points):
+    """An evaluator under which nothing beats the start: (cost 0, up 1) for every point."""
+    n = points.shape[0]
+    return np.zeros(n), np.ones(n)
+
+
+def test_launch_stages_seed_only_a_set_without_a_launch(tmp_path):
+    base = sbbw_jax.load_params("walk")
+    best = si.search_launch(base, tmp_path, scale=1 / si.GENERATIONS, evaluate=_flat)
+    values = si.LOWER + best * (si.UPPER - si.LOWER)
+    for (name, _, _), value in zip(si.LAUNCH_KNOBS, values[si.N_PHASED:], strict=True):
+        np.testing.assert_allclose(value, si.LAUNCH_SEED[name], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(best[:si.N_PHASED], si.start_point(base)[:si.N_PHASED])
+    given = np.full(len(si.KNOBS), 0.4)  # an explicit start is kept, launch included
+    np.testing.assert_array_equal(
+        si.search_launch(base, tmp_path, 1 / si.GENERATIONS, start=given, evaluate=_flat), given)
