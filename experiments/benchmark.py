@@ -317,6 +317,8 @@ def _spawn(kind, args, extra=(), env_extra=None):
     env = dict(os.environ)
     if kind in ("mujoco",):
         env.pop("XLA_FLAGS", None)
+    if kind.startswith("mjx"):  # MJX runs under JAX's default runtime (hoisted, it hung here)
+        env["SBBW_JAX_XLA_CPU"] = "0"
     env.update(env_extra or {})
     if env.get("SBBW_JAX_XLA_CPU") == "0":  # this process's import of sbbw_jax added the flag
         from sbbw_jax import _xla_cpu
