@@ -46,6 +46,19 @@ def apply() -> None:
     os.environ["XLA_FLAGS"] = f"{flags} {FLAG}".strip()
 
 
+def use_every_core() -> None:
+    """Let JAX see one CPU device per core (`--xla_force_host_platform_device_count`), so a
+    batch sharded over the devices runs on every core (about 1.5x for a sweep on 2 cores:
+    docs/notes/performance.md, v10). For batch commands only (`sbbw sweep`); unless
+    `XLA_FLAGS` already sets a device count, `SBBW_JAX_XLA_CPU` is 0, or the backends exist."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    cores = os.cpu_count() or 1
+    if (cores < 2 or os.environ.get("SBBW_JAX_XLA_CPU", "1") == "0"
+            or "xla_force_host_platform_device_count" in flags or _backends_exist()):
+        return
+    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={cores}".strip()
+
+
 def hoisting_enabled() -> bool:
     """Whether this process's XLA compiles small loops as one function (the flag is set)."""
     return _OPTION in os.environ.get("XLA_FLAGS", "")

@@ -17,7 +17,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from . import __version__, plotting, sweep
+from . import __version__, _xla_cpu, plotting, sweep
 from .metrics import gait_metrics, trajectory_to_numpy
 from .param_io import default_params, load_params
 from .provenance import provenance
@@ -92,7 +92,8 @@ writes to OUT: sweep.csv (one row per member: the axis labels, then distance_m, 
 over the last --window seconds, fell, fall_time_s, landings, max_abs_trunk_pitch_deg,
 min_hip_height_m, status), sweep.json (axes, settings, rows) and sweep_map.png (--metric over
 the grid). The grid runs in chunks of --chunk-size members, each one compiled vmapped call,
-sharded over --devices (a device mesh over the batch axis) when more than one. A member whose
+sharded over --devices (a device mesh over the batch axis) when more than one; on CPU,
+`sbbw sweep` asks JAX for one device per core (SBBW_JAX_XLA_CPU=0: one device). A member whose
 values break a parameter rule (e.g. --set "body.mass[0]=-1,50") is not run: status invalid,
 empty values. With --checkpoint-dir DIR the finished chunks are saved after each chunk; after
 an interruption, the same command with --resume skips them (the result is identical to an
@@ -515,6 +516,8 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line with `argv` (default `sys.argv[1:]`); returns the exit status."""
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["sweep"]:  # before JAX starts: one CPU device per core for the batch
+        _xla_cpu.use_every_core()
     if argv[:1] in (["reproduce"], ["bench"]):  # other arguments go to the script
         own, passed = (argv[:argv.index("--")], argv[argv.index("--") + 1:]) if "--" in argv \
             else (argv, [])

@@ -53,3 +53,20 @@ def test_apply_leaves_xla_flags_alone_when_asked_or_when_too_late(monkeypatch):
 def test_backends_exist_in_a_process_that_has_computed():
     jnp.zeros(1).block_until_ready()
     assert _xla_cpu._backends_exist()
+
+
+def test_use_every_core_asks_for_one_cpu_device_per_core(monkeypatch):
+    monkeypatch.setattr(_xla_cpu, "_backends_exist", lambda: False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 4)
+    monkeypatch.delenv("SBBW_JAX_XLA_CPU", raising=False)
+    monkeypatch.setenv("XLA_FLAGS", "--a=1")
+    _xla_cpu.use_every_core()
+    _xla_cpu.use_every_core()
+    assert os.environ["XLA_FLAGS"] == "--a=1 --xla_force_host_platform_device_count=4"
+    monkeypatch.setenv("XLA_FLAGS", "--xla_force_host_platform_device_count=3")
+    _xla_cpu.use_every_core()
+    assert os.environ["XLA_FLAGS"] == "--xla_force_host_platform_device_count=3"
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    monkeypatch.setenv("XLA_FLAGS", "")
+    _xla_cpu.use_every_core()
+    assert os.environ["XLA_FLAGS"] == ""
