@@ -20,6 +20,12 @@ their start values, so an old record exports the same set:
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
 
+`--lesion-weight W` (session 4, point 9; not shipped) adds W x `lesion_term` to the refinement
+cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
+the same vmapped batch. `--export ... --start-from walk` keeps the shipped set's standing
+schedule and initiation pulse (the stage-6 record exported so equals walk.json byte for byte);
+`--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
 version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`; `fitting/reproduce_walk.py` chains stages
@@ -35,7 +41,10 @@ Usage:
   python fitting/search_walk.py --refine \
       fitting/records/2026-12-12-search-walk-stage6-humanlike.npy --cost humanlike_knee \
       --seconds 20 --stage3 N --sigma3 0.03 --seed3 8 [--robust 0.002] --out fitting/out/knee
-  python fitting/search_walk.py --export KNOBS.npy --out DIR  # knobs -> walk.json
+  python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-gk1x4-start.npy \
+      --cost humanlike --seconds 20 --stage3 15 --sigma3 0.04 --seed3 11 --robust 0.002 \
+      --lesion-weight 5 --out fitting/out/lesion-gk1x4
+  python fitting/search_walk.py --export KNOBS.npy [--start-from walk] --out DIR  # walk.json
 """
 
 import argparse
@@ -157,30 +166,88 @@ def lesion_survival(p):
     return _survival(p, sweep.grid_members(p, [sweep.lesion_axis(LESIONED)]))
 
 
+def lesion_outcome(p):
+    """(distance [m] walked before the fall, fraction of the time up) over `VARIANT_SECONDS`,
+    each (2,), of the `LESIONED` variants of `p` from `p`'s start (one vmapped batch)."""
+    members = sweep.grid_members(p, [sweep.lesion_axis(LESIONED)])
+    state = sbbw_jax.initial_state(p)
+    traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
+    alive = traj.status == 0
+    last = jnp.maximum(jnp.sum(alive, axis=1) - 1, 0)
+    x = traj.com[:, :, 0]
+    return jnp.take_along_axis(x, last[:, None], axis=1)[:, 0] - x[:, 0], jnp.mean(alive, axis=1)
+
+
+def nominal_distance(traj, seconds=VARIANT_SECONDS):
+    """Distance [m] the nominal rollout `traj` walks in its first `seconds` (up to its fall)."""
+    n = jnp.sum((traj.status == 0) & (traj.t < seconds))
+    return traj.com[jnp.maximum(n - 1, 0), 0] - traj.com[0, 0]
+
+
+LESION_FLOOR_M = 1.0  # the nominal distance in the ratio is at least this (a nominal that
+#                       falls early cannot make the ratio large)
+
+
+def lesion_term(lesioned_distance, nominal):
+    """Mean over the lesioned variants of (distance walked before the fall in
+    `VARIANT_SECONDS`) / (the nominal's distance in the same time), clipped to [0, 1.5]: about 1
+    for a lesion the gait does not notice, 0 for one that falls at once (point 9 asks that each
+    lesioned variant trips or falls within 10 s)."""
+    ratio = jnp.asarray(lesioned_distance) / jnp.maximum(nominal, LESION_FLOOR_M)
+    return jnp.mean(jnp.clip(ratio, 0.0, 1.5))
+
+
+def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0):
+    """Per knob record: the nominal cost, its 10 s distance, and each `LESIONED` variant's
+    distance and fall time in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
+    rows = []
+    for path in paths:
+        p = params_at(jnp.asarray(load_knobs(path)))
+        traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
+        nominal = float(nominal_distance(traj))
+        distance, up = (np.asarray(x) for x in lesion_outcome(p))
+        base = float(cost(traj, p, None))
+        term = float(lesion_term(distance, nominal))
+        rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
+                     "total": base + lesion_weight * term,
+                     "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
+                     "nominal_10s_m": nominal,
+                     **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
+                     **{f"{name}_fall_s": None if u == 1 else float(u) * VARIANT_SECONDS
+                        for name, u in zip(LESIONED, up)}})
+        print(rows[-1], flush=True)
+    return rows
+
+
 def slow_survival(p):
     """Fraction of `VARIANT_SECONDS` the `SLOW` (f_PG 0.8, eta_PG 0.9) variant stays up, (1,)."""
     axes = [sweep.param_axis(path, [value]) for path, value in SLOW.items()]
     return _survival(p, sweep.grid_members(p, axes))
 
 
-def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0):
+def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized); with
     `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down. With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
     scaled by 1 + `robust`: a gait that only walks on one rounding of its rollout (the search
-    is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept."""
+    is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept.
+    With `lesion_weight` W > 0, plus W x `lesion_term`: the lesioned variants' distance walked
+    in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
-        return cost(traj, p, None)
+        return cost(traj, p, None), traj
 
     def one(u):
         p = params_at(u)
-        total = rollout_cost(p)
+        total, traj = rollout_cost(p)
+        if lesion_weight:
+            total = total + lesion_weight * lesion_term(lesion_outcome(p)[0],
+                                                        nominal_distance(traj))
         if robust:
             nudged = eqx.tree_at(lambda q: q.initial.planted_hip_speed, p,
                                  p.initial.planted_hip_speed * (1.0 + robust))
-            total = jnp.maximum(total, rollout_cost(nudged))
+            total = jnp.maximum(total, rollout_cost(nudged)[0])
         if lesions:
             total = total + VARIANT_WEIGHT * jnp.sum(lesion_survival(p))
         if slow:
@@ -190,26 +257,37 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0):
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False,
-           n_free=None, robust=0.0):
+           n_free=None, robust=0.0, lesion_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
     mean = np.asarray(mean, dtype=float)
     full = np.concatenate([mean, to_unit([k[3] for k in KNOBS])[mean.shape[0]:]])
-    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust), full, sigma, seed,
-                         generations, out, population=24, n_free=n_free, start_competes=False,
-                         save_mean=True)
+    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight), full,
+                         sigma, seed, generations, out, population=24, n_free=n_free,
+                         start_competes=False, save_mean=True)
 
 
 EXPORT_EPS = 0.3  # smoothing.eps of an exported set: smooth and hard speeds agree within 1 %
 #                  there on the calibrated gaits (notebook, session 2); at 1 they differ by 13 %
 
 
-def export(u, out: pathlib.Path):
-    """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`."""
+START_FIELDS = (lambda p: p.standing, lambda p: p.pattern.initiation_amplitude,
+                lambda p: p.pattern.initiation_onset, lambda p: p.pattern.initiation_duration,
+                lambda p: p.pattern.initiation_leg)  # not knobs: the standing-start searches'
+
+
+def export(u, out: pathlib.Path, start_from=None):
+    """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`; with
+    `start_from` (a set name or file), its standing schedule and initiation pulse
+    (`START_FIELDS`, found by the start-up searches after the walking knobs) are kept."""
     params = eqx.tree_at(lambda p: p.smoothing.eps, params_at(jnp.asarray(u)),
                          jnp.asarray(EXPORT_EPS))
+    if start_from is not None:
+        base = sbbw_jax.load_params(start_from)
+        for field in START_FIELDS:
+            params = eqx.tree_at(field, params, field(base))
     sbbw_jax.save_params(params, out / "walk.json")
     changes = fit.changes_between(sbbw_jax.paper_params(), params, fit_walk.trainables(START))
     (out / "changes.txt").write_text(
@@ -238,18 +316,31 @@ def main(argv=None):
     parser.add_argument("--robust", type=float, default=0.0, metavar="EPS",
                         help="refinement cost: the worse of each point and a copy with the "
                              "planted hip speed x (1 + EPS)")
+    parser.add_argument("--lesion-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x the lesioned (no COM loop, weak trunk loop) "
+                             "variants' mean distance in 10 s over the nominal's")
     parser.add_argument("--slow", action="store_true",
                         help="refinement also penalizes a slow (f 0.8, eta 0.9) variant's falls")
+    parser.add_argument("--start-from", metavar="SET",
+                        help="with --export: keep SET's standing schedule and initiation pulse")
+    parser.add_argument("--lesion-report", nargs="+", metavar="KNOBS.npy",
+                        help="only print each record's --cost over --seconds, lesion term and "
+                             "lesioned distances / fall times")
     args = parser.parse_args(argv)
+    if args.lesion_report:
+        lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
+                      args.lesion_weight)
+        return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.export:
-        export(load_knobs(args.export), out)
+        export(load_knobs(args.export), out, args.start_from)
         return
     if args.refine:
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
-                       lesions=args.lesions, slow=args.slow, robust=args.robust)
+                       lesions=args.lesions, slow=args.slow, robust=args.robust,
+                       lesion_weight=args.lesion_weight)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])

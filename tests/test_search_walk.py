@@ -35,3 +35,25 @@ def test_padded_record_sets_what_the_old_knobs_set():
         p = knob[4](p, np.float32(v[i]))
     for a, b in zip(jax.tree_util.tree_leaves(padded), jax.tree_util.tree_leaves(p), strict=True):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-6, atol=0)
+
+
+def test_lesion_term_is_larger_when_the_lesioned_variants_keep_walking():
+    """`--lesion-weight`'s term: lesioned distance in 10 s over the nominal's, clipped."""
+    walks = float(search_walk.lesion_term(np.array([11.5, 12.0]), 12.0))
+    falls = float(search_walk.lesion_term(np.array([1.0, 0.4]), 12.0))
+    assert np.isclose(walks, (11.5 / 12 + 1.0) / 2)
+    assert np.isclose(falls, (1.0 / 12 + 0.4 / 12) / 2)
+    assert walks > falls
+    # a nominal that falls early cannot make the ratio large; backwards counts as 0
+    assert float(search_walk.lesion_term(np.array([3.0, 3.0]), 0.01)) == 1.5
+    assert float(search_walk.lesion_term(np.array([-1.0, -1.0]), 12.0)) == 0.0
+
+
+def test_nominal_distance_stops_at_the_fall_and_at_10_s():
+    class Traj:  # a COM moving at 1 m/s, sampled every 0.5 s over 20 s
+        t = np.arange(1, 41) * 0.5
+        com = np.stack([t, np.zeros_like(t)], axis=1)
+        status = np.zeros(40, int)
+    assert np.isclose(float(search_walk.nominal_distance(Traj)), 9.5 - 0.5)
+    Traj.status = np.where(Traj.t > 4.0, 1, 0)  # falls after 4 s
+    assert np.isclose(float(search_walk.nominal_distance(Traj)), 4.0 - 0.5)
