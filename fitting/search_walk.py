@@ -20,11 +20,15 @@ their start values, so an old record exports the same set:
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
 
-`--lesion-weight W` (session 4, point 9; not shipped) adds W x `lesion_term` to the refinement
+`--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
 the same vmapped batch. `--export ... --start-from walk` keeps the shipped set's standing
 schedule and initiation pulse (the stage-6 record exported so equals walk.json byte for byte);
 `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
+below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
+--seed3 12`) gave records/...-lesion-30s-w5.npy, shipped with `--start-from walk`
+(docs/notes/2026-12-12-calibration.md, session 4).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
