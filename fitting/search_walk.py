@@ -27,8 +27,8 @@ schedule and initiation pulse (the stage-6 record exported so equals walk.json b
 `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
---seed3 12`) gave records/...-lesion-30s-w5.npy, shipped with `--start-from walk`
-(docs/notes/2026-12-12-calibration.md, session 4).
+--seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
+initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -138,8 +138,13 @@ def load_knobs(path):
     u = np.asarray(np.load(path), dtype=float)
     if u.shape[0] > len(KNOBS):
         raise ValueError(f"{path}: {u.shape[0]} knobs, more than the {len(KNOBS)} of knobs()")
-    start = to_unit([k[3] for k in KNOBS])
-    return np.concatenate([u, start[u.shape[0]:]])
+    return padded(u)
+
+
+def padded(u):
+    """Unit-cube point `u` with the start values of the knobs after its last appended."""
+    u = np.asarray(u, dtype=float)
+    return np.concatenate([u, to_unit([k[3] for k in KNOBS])[u.shape[0]:]])
 
 
 def params_at(u):
@@ -158,28 +163,25 @@ SLOW = {"pattern.frequency": 0.8, "pattern.intensity": 0.9}  # issue 3 point 3: 
 VARIANT_SECONDS, VARIANT_WEIGHT = 10.0, 10.0
 
 
-def _survival(p, members):
-    """Fraction of `VARIANT_SECONDS` each member (a variant of `p`) stays up, from `p`'s start."""
-    state = sbbw_jax.initial_state(p)
-    traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
-    return jnp.mean(traj.status == 0, axis=1)
-
-
-def lesion_survival(p):
-    """Fraction of `VARIANT_SECONDS` each `LESIONED` variant of `p` stays up, (2,)."""
-    return _survival(p, sweep.grid_members(p, [sweep.lesion_axis(LESIONED)]))
-
-
-def lesion_outcome(p):
-    """(distance [m] walked before the fall, fraction of the time up) over `VARIANT_SECONDS`,
-    each (2,), of the `LESIONED` variants of `p` from `p`'s start (one vmapped batch)."""
-    members = sweep.grid_members(p, [sweep.lesion_axis(LESIONED)])
+def _outcome(p, members):
+    """(distance [m] walked before the fall, fraction of the time up) over `VARIANT_SECONDS`
+    of each member (a variant of `p`) from `p`'s start, one vmapped batch."""
     state = sbbw_jax.initial_state(p)
     traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
     alive = traj.status == 0
     last = jnp.maximum(jnp.sum(alive, axis=1) - 1, 0)
     x = traj.com[:, :, 0]
     return jnp.take_along_axis(x, last[:, None], axis=1)[:, 0] - x[:, 0], jnp.mean(alive, axis=1)
+
+
+def lesion_outcome(p):
+    """`_outcome` of the `LESIONED` variants of `p`, each (2,)."""
+    return _outcome(p, sweep.grid_members(p, [sweep.lesion_axis(LESIONED)]))
+
+
+def lesion_survival(p):
+    """Fraction of `VARIANT_SECONDS` each `LESIONED` variant of `p` stays up, (2,)."""
+    return lesion_outcome(p)[1]
 
 
 def nominal_distance(traj, seconds=VARIANT_SECONDS):
@@ -226,7 +228,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 def slow_survival(p):
     """Fraction of `VARIANT_SECONDS` the `SLOW` (f_PG 0.8, eta_PG 0.9) variant stays up, (1,)."""
     axes = [sweep.param_axis(path, [value]) for path, value in SLOW.items()]
-    return _survival(p, sweep.grid_members(p, axes))
+    return _outcome(p, sweep.grid_members(p, axes))[1]
 
 
 def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0):
@@ -266,11 +268,9 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, sl
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
-    mean = np.asarray(mean, dtype=float)
-    full = np.concatenate([mean, to_unit([k[3] for k in KNOBS])[mean.shape[0]:]])
-    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight), full,
-                         sigma, seed, generations, out, population=24, n_free=n_free,
-                         start_competes=False, save_mean=True)
+    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight),
+                         padded(mean), sigma, seed, generations, out, population=24,
+                         n_free=n_free, start_competes=False, save_mean=True)
 
 
 EXPORT_EPS = 0.3  # smoothing.eps of an exported set: smooth and hard speeds agree within 1 %

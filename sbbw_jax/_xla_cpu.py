@@ -36,27 +36,30 @@ def _backends_exist() -> bool:
     return bool(getattr(xla_bridge, "backends_are_initialized", lambda: False)())
 
 
+def _add_flag(flag: str, already_set_by: str) -> None:
+    """Append `flag` to `XLA_FLAGS`, unless `SBBW_JAX_XLA_CPU` is 0, `XLA_FLAGS` already
+    contains `already_set_by` (the user's own setting stands), or JAX has read the flags."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if (os.environ.get("SBBW_JAX_XLA_CPU", "1") == "0" or already_set_by in flags
+            or _backends_exist()):
+        return
+    os.environ["XLA_FLAGS"] = f"{flags} {flag}".strip()
+
+
 def apply() -> None:
     """Add the flag to `XLA_FLAGS` where that still has an effect (see the module docstring)."""
-    if os.environ.get("SBBW_JAX_XLA_CPU", "1") == "0":
-        return
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_backend_extra_options" in flags or _backends_exist():
-        return
-    os.environ["XLA_FLAGS"] = f"{flags} {FLAG}".strip()
+    _add_flag(FLAG, "xla_backend_extra_options")
 
 
 def use_every_core() -> None:
     """Let JAX see one CPU device per core (`--xla_force_host_platform_device_count`), so a
-    batch sharded over the devices runs on every core (about 1.5x for a sweep on 2 cores:
-    docs/notes/performance.md, v10). For batch commands only (`sbbw sweep`); unless
-    `XLA_FLAGS` already sets a device count, `SBBW_JAX_XLA_CPU` is 0, or the backends exist."""
-    flags = os.environ.get("XLA_FLAGS", "")
+    batch sharded over the devices runs on every core (the benchmark's split batches: 1.5-2.1x
+    one device on 2 cores, docs/notes/performance.md, v10). For batch commands only
+    (`sbbw sweep`), on machines with more than one core; the same exceptions as `apply`."""
     cores = os.cpu_count() or 1
-    if (cores < 2 or os.environ.get("SBBW_JAX_XLA_CPU", "1") == "0"
-            or "xla_force_host_platform_device_count" in flags or _backends_exist()):
-        return
-    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={cores}".strip()
+    if cores > 1:
+        _add_flag(f"--xla_force_host_platform_device_count={cores}",
+                  "xla_force_host_platform_device_count")
 
 
 def hoisting_enabled() -> bool:
