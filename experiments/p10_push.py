@@ -5,7 +5,9 @@ largest force survived is found by batched bisection (`analysis.bisect_batched`)
 is one `sweep.run_sweep` call over all directions x phases together (one vmapped batch). A
 member survives when it has not fallen by the end of the rollout (the push plus >= 3 cycles).
 Then the COM trajectory after the largest survived forward and backward pushes is compared
-with the unpushed walk (Fig. 16a, d).
+with the unpushed walk (Fig. 16a, d). Verdict: reproduced when the gait survives at least the
+forces the paper's model took where it took them (70 N forward at 0 %, 75 N backward at 50 %);
+larger forces survived are reported as they are (the paper's are its model's limits).
 
 Usage: python experiments/p10_push.py [--seconds 7] [--rounds 7] [--params FILE] [--quick]
 """
@@ -17,6 +19,7 @@ from sbbw_jax import analysis, report, sweep
 PHASES = (0.0, 0.25, 0.5, 0.75)
 MAX_N = 300.0
 PAPER = {"forward": 70.0, "backward": 75.0}
+PAPER_AT = (("forward", 0.0), ("backward", 0.5))  # where the paper's model took those forces
 
 
 def _extra(parser):
@@ -95,15 +98,19 @@ def main(argv=None):
                    + f", before the pushes (from {start:.2f} s)")
         ours = verdict.split(": ", 1)[1]
     else:
-        ok = all(best[d] is not None and abs(best[d] - PAPER[d]) <= 0.3 * PAPER[d]
-                 for d in PAPER)
+        at = {(r["direction"], r["phase"]): r["max_force_n"] for r in table}
+        ok = all(at.get(key) is not None and at[key] >= PAPER[key[0]] for key in PAPER_AT)
         verdict = "reproduced" if ok else "differs"
         ours = ", ".join(f"{d} up to {analysis.fmt(best[d], '.0f')} N" for d in PAPER)
+        ours += "; " + ", ".join(f"{d} at {100 * ph:.0f} % {analysis.fmt(at.get((d, ph)), '.0f')} N"
+                                 for d, ph in PAPER_AT)
     return report.finish(run, {
         "id": "P10", "result": "200 ms pushes at the trunk COM at 0/25/50/75 % (Fig. 16)",
         "paper": "up to 70 N forward, 75 N backward", "ours": ours, "verdict": verdict,
-        "criterion": f"largest survived force per direction within 30 % of the paper's; survive "
-                     f"= no fall in {run.seconds:g} s; bracket 0-{MAX_N:g} N, {rounds} rounds",
+        "criterion": f"survives at least the paper's forces where it took them (forward "
+                     f"{PAPER['forward']:g} N at 0 %, backward {PAPER['backward']:g} N at 50 % "
+                     f"of the cycle); survive = no fall in {run.seconds:g} s; bracket "
+                     f"0-{MAX_N:g} N, {rounds} rounds",
         "table": table, "bisection_calls": found["calls"], "members_per_call": calls,
         "notes": [f"Batched bisection: {found['calls']} run_sweep calls, each one vmapped batch "
                   f"of all {len(members)} direction x phase members."],

@@ -15,6 +15,8 @@ import jax.numpy as jnp
 from jax.custom_batching import custom_vmap
 from jax.custom_derivatives import SymbolicZero
 
+from . import _xla_cpu
+
 
 def step(x, width, hard: bool):
     """Heaviside `1[x]_+` (1 where x > 0), or its logistic smoothing of width `width`."""
@@ -78,12 +80,14 @@ def safe_divide(numerator, denominator, fallback=0.0):
 
 def einsum(subscripts: str, *operands):
     """`jnp.einsum` for the model's tiny contractions (explicit `->` output, each index once
-    per operand), as one broadcast product and one sum; under `vmap`, `jnp.einsum` itself.
+    per operand), as one broadcast product and one sum; under `vmap` too where XLA compiles
+    loops as one function (`_xla_cpu.hoisting_enabled()`), else `jnp.einsum` there.
 
     For one environment each dot would be a library call and a kernel of its own per step,
-    where the product and sum fuse with their neighbours; for a vmapped batch the dot is the
-    fast form and the batched reduction a slow one (docs/notes/performance.md, v4). Derivatives
-    are `jnp.einsum`'s. Equal to `jnp.einsum` up to roundoff (the order of summation).
+    where the product and sum fuse with their neighbours, and a dot keeps XLA from compiling a
+    rollout's loop as one function. In XLA's default runtime a vmapped batch runs the dot
+    faster than the batched reduction (docs/notes/performance.md, v4, v11). Derivatives are
+    `jnp.einsum`'s. Equal to `jnp.einsum` up to roundoff (the order of summation).
     """
     return _einsum(subscripts.replace(" ", ""))(*operands)
 
@@ -112,7 +116,10 @@ def _einsum(subscripts):
         batch = next(c for c in string.ascii_letters if c not in subscripts)
         inputs, output = subscripts.split("->")
         inputs = [batch + spec if b else spec for spec, b in zip(inputs.split(","), in_batched)]
-        return jnp.einsum(",".join(inputs) + "->" + batch + output, *operands), True
+        batched = ",".join(inputs) + "->" + batch + output
+        if _xla_cpu.hoisting_enabled():  # a dot would keep XLA from hoisting the loop
+            return _product_and_sum(batched, *operands), True
+        return jnp.einsum(batched, *operands), True
 
     @jax.custom_jvp
     def contract(*operands):

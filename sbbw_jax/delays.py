@@ -7,8 +7,10 @@ of 0 returns the sample just pushed.
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.custom_batching import custom_vmap
 from jaxtyping import Array, Float, Int
 
 
@@ -28,7 +30,7 @@ def push(line: DelayLine, sample: Float[Array, " n_channels"]) -> DelayLine:
     """Append the newest sample, overwriting the oldest."""
     n_taps = line.buffer.shape[0]
     head = (line.head + 1) % n_taps
-    return DelayLine(line.buffer.at[head].set(sample), head)
+    return DelayLine(_set_row(line.buffer, head, sample), head)
 
 
 def read(line: DelayLine, delay_steps: Float[Array, " n_channels"]) -> Float[Array, " n_channels"]:
@@ -73,4 +75,41 @@ def push_if(line: DelayLine, sample: Float[Array, " n_channels"], advance) -> De
     n_taps = line.buffer.shape[0]
     head = (line.head + 1) % n_taps
     row = jnp.where(advance, sample, line.buffer[head])
-    return DelayLine(line.buffer.at[head].set(row), jnp.where(advance, head, line.head))
+    return DelayLine(_set_row(line.buffer, head, row), jnp.where(advance, head, line.head))
+
+
+@jax.custom_jvp
+def _set_row(buffer, index, row):
+    """`buffer.at[index].set(row)`. Under `vmap` with a batched `index` this is a loop of
+    one-row writes over the batch, not XLA's scatter, which would keep the rollout's loop
+    from being compiled as one function (`sbbw_jax._xla_cpu`). Derivatives: `.at[].set`'s."""
+    return _set_row_batchable(buffer, index, row)
+
+
+@_set_row.defjvp
+def _set_row_jvp(primals, tangents):  # linear in the buffer and the row
+    buffer, index, row = primals
+    return _set_row(buffer, index, row), tangents[0].at[index].set(tangents[2])
+
+
+@custom_vmap
+def _set_row_batchable(buffer, index, row):
+    return buffer.at[index].set(row)
+
+
+@_set_row_batchable.def_vmap
+def _set_rows(axis_size, in_batched, buffer, index, row):
+    buffer_batched, index_batched, row_batched = in_batched
+    if not buffer_batched:
+        buffer = jnp.broadcast_to(buffer, (axis_size, *buffer.shape))
+    if not row_batched:
+        row = jnp.broadcast_to(row, (axis_size, *row.shape))
+    if not index_batched:  # one row for all: a single slice update
+        return buffer.at[:, index].set(row), True
+    zero = jnp.zeros((), index.dtype)
+
+    def write(b, out):
+        return jax.lax.dynamic_update_slice(out, row[b][None, None],
+                                            (b.astype(index.dtype), index[b], zero))
+
+    return jax.lax.fori_loop(0, axis_size, write, buffer), True

@@ -9,7 +9,7 @@ import pytest
 import sbbw_jax
 from sbbw_jax import cerebellum, muscles, pattern_generator, reflex
 from sbbw_jax.constants import BFS, GM, IP, LOA, REG, RET, TA, THR
-from sbbw_jax.delays import delay_line, push, read
+from sbbw_jax.delays import DelayLine, delay_line, push, push_if, read
 
 PHASES = jnp.linspace(0.0, 1.0, 20_000, endpoint=False)
 
@@ -151,3 +151,37 @@ def test_com_estimate_matches_linearized_geometry(params):
         return m @ (x - sk.ankle[0, 0]) / jnp.sum(m)
     np.testing.assert_allclose(jax.grad(com_x)(jnp.zeros(3)), params.cerebellum.estimate[:, 0],
                                rtol=1e-9)
+
+
+@pytest.mark.parametrize("heads_batched", [True, False])
+def test_vmapped_push_writes_each_lines_row(heads_batched):
+    """Under vmap the push is a loop of row writes (no scatter): the same lines, and the same
+    derivatives, as pushing each line on its own."""
+    buffers = jnp.arange(4 * 5 * 3.0).reshape(4, 5, 3)
+    heads = jnp.asarray([0, 4, 2, 2]) if heads_batched else jnp.full(4, 3)
+    samples = -jnp.arange(12.0).reshape(4, 3)
+    advance = jnp.asarray([True, True, False, True])
+
+    def pushed(buffer, head, sample, go):
+        return push_if(DelayLine(buffer, head), sample, go).buffer
+
+    in_axes = (0, 0 if heads_batched else None, 0, 0)
+    batched = jax.vmap(pushed, in_axes)(buffers, heads if heads_batched else heads[0],
+                                        samples, advance)
+    for i in range(4):
+        np.testing.assert_array_equal(batched[i], pushed(buffers[i], heads[i], samples[i],
+                                                         advance[i]))
+
+    def total(buffers, samples):  # weights each entry, so every derivative is distinct
+        out = jax.vmap(pushed, in_axes)(buffers, heads if heads_batched else heads[0],
+                                        samples, advance)
+        return jnp.sum(out * jnp.arange(out.size).reshape(out.shape))
+
+    def total_looped(buffers, samples):
+        out = jnp.stack([pushed(buffers[i], heads[i], samples[i], advance[i])
+                         for i in range(4)])
+        return jnp.sum(out * jnp.arange(out.size).reshape(out.shape))
+
+    for got, want in zip(jax.grad(total, (0, 1))(buffers, samples),
+                         jax.grad(total_looped, (0, 1))(buffers, samples)):
+        np.testing.assert_array_equal(got, want)

@@ -21,13 +21,26 @@ def test_this_process_compiles_the_rollout_loop_as_one_function(params):
     assert "xla_cpu_small_call" in text
 
 
-def test_apply_adds_the_flag_once(monkeypatch):
+def test_a_vmapped_batch_of_rollouts_is_compiled_as_one_function_too(params):
+    """No dot, scatter or library reduction in the batched loop: the einsums and the delay
+    pushes take their loop-friendly forms under vmap (`_numerics.einsum`, `delays._set_row`)."""
+    state = sbbw_jax.initial_state(params)
+    n = 8
+    drive = drive_sequence(None, n, state.t.dtype)
+    states = jax.vmap(lambda e: jax.tree.map(lambda x: x, state))(jnp.arange(512))
+    text = jax.jit(jax.vmap(lambda s: rollout(params, s, drive, n)[0].plant.q)).lower(states) \
+        .compile().as_text()
+    assert "xla_cpu_small_call" in text
+
+
+def test_apply_adds_the_flags_once(monkeypatch):
     monkeypatch.setattr(_xla_cpu, "_backends_exist", lambda: False)
     monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_enable_fast_math=false")
     monkeypatch.delenv("SBBW_JAX_XLA_CPU", raising=False)
     _xla_cpu.apply()
     _xla_cpu.apply()
-    assert os.environ["XLA_FLAGS"] == f"--xla_cpu_enable_fast_math=false {_xla_cpu.FLAG}"
+    assert os.environ["XLA_FLAGS"] == ("--xla_cpu_enable_fast_math=false "
+                                       f"{_xla_cpu.FLAG} {_xla_cpu.REDUCTIONS_FLAG}")
 
 
 def test_apply_leaves_xla_flags_alone_when_asked_or_when_too_late(monkeypatch):
