@@ -125,13 +125,22 @@ def _einsum(subscripts):
     def contract(*operands):
         return fused(*operands)
 
+    inputs, output = subscripts.split("->")
+    inputs = inputs.split(",")
+
     @functools.partial(contract.defjvp, symbolic_zeros=True)
     def _jvp(primals, tangents):  # linear in each operand
         out = fused(*primals)
         tangent = jnp.zeros_like(out)
         for i, t in enumerate(tangents):
             if not isinstance(t, SymbolicZero):
-                tangent = tangent + jnp.einsum(subscripts, *primals[:i], t, *primals[i + 1:])
+                # The tangent first, contracted left to right: every intermediate is linear in
+                # it, so no product of primals alone is left for XLA to move into the forward
+                # loop (a dot there keeps that loop from being compiled as one function).
+                others = [j for j in range(len(primals)) if j != i]
+                spec = ",".join([inputs[i]] + [inputs[j] for j in others]) + "->" + output
+                tangent = tangent + jnp.einsum(spec, t, *[primals[j] for j in others],
+                                               optimize=False)
         return out, tangent
 
     return contract
