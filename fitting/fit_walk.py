@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import fit
+from sbbw_jax import costs, fit
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, RET, SO, TA, THR, VA
 from sbbw_jax.muscles import isometric_activation
 
@@ -350,6 +350,38 @@ def humanlike_knee(traj, params, targets):
     return (humanlike(traj, params, targets)
             + sum(KNEE_WEIGHTS[k] * knee[k] for k in KNEE_WEIGHTS)
             + sum(KEEP_WEIGHTS[k] * keep[k] for k in KEEP_WEIGHTS))
+
+
+# Issue 3 point 4: the paper's best-matched muscles, each asked for r >= 0.6 (with a margin).
+EMG_MUSCLES = (GM, SO, BFS, IP)
+EMG_TARGET_R = 0.65
+EMG_WEIGHT = 10.0
+_EMG_TARGETS = costs.Targets()
+
+
+def emg_shortfall(traj, params):
+    """Sum over GM, SO, BFS and IP of relu(`EMG_TARGET_R` - r), r the right leg's correlation
+    over the late window with the human envelope (`costs.emg_correlations`), the human cycle
+    aligned at this run's own right-foot touch-downs (the circular mean pattern-generator phase
+    at the raw force onsets of the late window), as P7 aligns its cycles at heel strikes."""
+    n = traj.t.shape[0]
+    alive = traj.status == 0
+    foot_on = (traj.ground_force[:, 0:2, 1] > 0).any(axis=1)  # right heel or toe loaded
+    onset = foot_on[1:] & ~foot_on[:-1] & alive[1:] & (jnp.arange(1, n) > n // 2)
+    angle = 2 * jnp.pi * costs.pattern_phase(traj, params)[1:, 0]
+    offset = jnp.arctan2(jnp.sum(onset * jnp.sin(angle)), jnp.sum(onset * jnp.cos(angle)))
+    targets = eqx.tree_at(lambda t: t.cycle_offset, _EMG_TARGETS, offset / (2 * jnp.pi))
+    r = costs.emg_correlations(traj, params, targets)[0, jnp.asarray(EMG_MUSCLES)]
+    return jnp.sum(jax.nn.relu(EMG_TARGET_R - r))
+
+
+def humanlike_emg(traj, params, targets):
+    """Stage 9 cost: `humanlike`, the hinges that keep what the shipped set meets
+    (`keep_terms`), plus `EMG_WEIGHT` x `emg_shortfall` (issue 3 point 4)."""
+    keep = keep_terms(traj, params)
+    return (humanlike(traj, params, targets)
+            + sum(KEEP_WEIGHTS[k] * keep[k] for k in KEEP_WEIGHTS)
+            + EMG_WEIGHT * emg_shortfall(traj, params))
 
 
 def run_stage(params, name, term, seconds, generations, out, resume, sigma0):

@@ -309,7 +309,8 @@ def main(argv=None):
     parser.add_argument("--export", metavar="KNOBS.npy", help="only write walk.json from knobs")
     parser.add_argument("--refine", metavar="KNOBS.npy",
                         help="skip stages 1-2: refine from KNOBS with --cost over --seconds")
-    parser.add_argument("--cost", choices=["quality", "steady", "humanlike", "humanlike_knee"],
+    parser.add_argument("--cost", choices=["quality", "steady", "humanlike", "humanlike_knee",
+                                         "humanlike_emg"],
                         default="quality")
     parser.add_argument("--seconds", type=float, default=10.0, help="refinement horizon [s]")
     parser.add_argument("--stage3", type=int, default=100, help="refinement generations")

@@ -57,3 +57,38 @@ def test_nominal_distance_stops_at_the_fall_and_at_10_s():
     assert np.isclose(float(search_walk.nominal_distance(Traj)), 9.5 - 0.5)
     Traj.status = np.where(Traj.t > 4.0, 1, 0)  # falls after 4 s
     assert np.isclose(float(search_walk.nominal_distance(Traj)), 4.0 - 0.5)
+
+
+def test_emg_shortfall_aligns_the_human_cycle_at_the_runs_own_touch_downs():
+    """`--cost humanlike_emg`'s term: 0 for activations shaped like the human envelopes (the
+    cycle starting at this run's touch-downs, not at the default PG offset), > 0 when late."""
+    import fit_walk  # noqa: PLC0415
+    import jax.numpy as jnp  # noqa: PLC0415
+
+    import sbbw_jax  # noqa: PLC0415
+    from sbbw_jax import costs  # noqa: PLC0415
+
+    params = sbbw_jax.paper_params()
+    t = np.arange(2000) * 0.005  # 10 s
+    phase = float(params.pattern.phase0[0]) + float(params.pattern.frequency) * t
+    touch_down = 0.37  # PG phase of the right foot's touch-down, far from the default 0.10
+    reference = costs.human_emg_reference(0.6, 100)  # (9, 100)
+
+    def trajectory(lag):  # right-leg activations `lag` cycles behind the human envelopes
+        cycle = (phase - touch_down) % 1.0
+        grid = np.arange(101) / 100
+        act = np.stack([np.interp((cycle - lag) % 1.0, grid, np.append(m, m[0]))
+                        for m in reference], axis=1)
+        force = np.zeros((t.size, 4, 2))
+        force[:, 0, 1] = np.where(cycle < 0.6, 400.0, 0.0)  # right heel loaded in stance
+
+        class Traj:
+            pass
+        Traj.t, Traj.status = jnp.asarray(t), jnp.zeros(t.size, int)
+        Traj.ground_force = jnp.asarray(force)
+        Traj.activation = jnp.asarray(np.stack([act, act], axis=1))
+        return Traj
+
+    assert float(fit_walk.emg_shortfall(trajectory(0.0), params)) < 0.02
+    late = float(fit_walk.emg_shortfall(trajectory(0.2), params))
+    assert late > 0.5
