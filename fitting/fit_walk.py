@@ -159,6 +159,12 @@ def gait(traj, params, targets):
             + c["over"] + jax.nn.relu(grf - 1.5) + 2.0 * regular)
 
 
+def max_trunk_pitch(traj):
+    """Largest |trunk pitch| [rad] before the fall (`_point8_terms`' `pitch_over` hinge and
+    `search_walk --pitch-weight` use it)."""
+    return jnp.max(jnp.abs(traj.q[:, 2]) * (traj.status == 0))
+
+
 def _point8_terms(traj, params) -> dict:
     """Human-likeness shortfalls of issue 3 point 8, each 0 when met.
 
@@ -183,7 +189,6 @@ def _point8_terms(traj, params) -> dict:
     knee = traj.q[: n_periods * lag, [4, 7]].reshape(n_periods, lag, 2)
     alive_period = c["alive"][: n_periods * lag].reshape(n_periods, lag).all(axis=1)
     knee_peak = jnp.max(knee, axis=1)
-    pitch = jnp.abs(traj.q[:, 2]) * c["w"]
     grf = jnp.max(c["w"] * traj.ground_force[:, :, 1].sum(axis=1)) / BODY_WEIGHT
     heel_on = traj.ground_force[:, ::2, 1] > 0
     toe_on = traj.ground_force[:, 1::2, 1] > 0
@@ -203,7 +208,7 @@ def _point8_terms(traj, params) -> dict:
         "knee_short": jnp.sum(alive_period[:, None] * jax.nn.relu(0.87 - knee_peak))
         / jnp.maximum(2 * jnp.sum(alive_period), 1),
         "lean": c["mean"](jax.nn.relu(jnp.abs(traj.q[:, 2]) - 0.14) ** 2),
-        "pitch_over": jax.nn.relu(jnp.max(pitch) - 0.17),
+        "pitch_over": jax.nn.relu(max_trunk_pitch(traj) - 0.17),
         "grf_over": jax.nn.relu(grf - 1.4),
     }
 

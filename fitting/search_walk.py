@@ -203,9 +203,20 @@ def lesion_term(lesioned_distance, nominal):
     return jnp.mean(jnp.clip(ratio, 0.0, 1.5))
 
 
-def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0):
-    """Per knob record: the nominal cost, its 10 s distance, and each `LESIONED` variant's
-    distance and fall time in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
+PITCH_MARGIN = float(np.deg2rad(9.0))  # rad: `pitch_term`'s hinge, below point 8's 10 deg
+
+
+def pitch_term(traj):
+    """relu(max |trunk pitch| before the fall - `PITCH_MARGIN`) [rad] of the rollout `traj`
+    (`--pitch-weight`; point 8 bounds the pitch by 10 deg)."""
+    return jax.nn.relu(fit_walk.max_trunk_pitch(traj) - PITCH_MARGIN)
+
+
+def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
+                  pitch_weight=0.0):
+    """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
+    `pitch_term`, and each `LESIONED` variant's distance and fall time in `VARIANT_SECONDS`
+    (None: up to the end), as printed rows."""
     rows = []
     for path in paths:
         p = params_at(jnp.asarray(load_knobs(path)))
@@ -214,8 +225,11 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         distance, up = (np.asarray(x) for x in lesion_outcome(p))
         base = float(cost(traj, p, None))
         term = float(lesion_term(distance, nominal))
+        pitch = float(pitch_term(traj))
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
-                     "total": base + lesion_weight * term,
+                     "pitch_term": pitch,
+                     "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
+                     "total": base + lesion_weight * term + pitch_weight * pitch,
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
@@ -231,7 +245,8 @@ def slow_survival(p):
     return _outcome(p, sweep.grid_members(p, axes))[1]
 
 
-def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0):
+def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0,
+              pitch_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized); with
     `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down. With
@@ -239,7 +254,9 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
     scaled by 1 + `robust`: a gait that only walks on one rounding of its rollout (the search
     is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept.
     With `lesion_weight` W > 0, plus W x `lesion_term`: the lesioned variants' distance walked
-    in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch)."""
+    in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch). With
+    `pitch_weight` W > 0, plus W x `pitch_term` of the nominal rollout (max trunk pitch past
+    9 deg)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -250,6 +267,8 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
         if lesion_weight:
             total = total + lesion_weight * lesion_term(lesion_outcome(p)[0],
                                                         nominal_distance(traj))
+        if pitch_weight:
+            total = total + pitch_weight * pitch_term(traj)
         if robust:
             nudged = eqx.tree_at(lambda q: q.initial.planted_hip_speed, p,
                                  p.initial.planted_hip_speed * (1.0 + robust))
@@ -263,12 +282,13 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False,
-           n_free=None, robust=0.0, lesion_weight=0.0):
+           n_free=None, robust=0.0, lesion_weight=0.0, pitch_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
-    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight),
+    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight,
+                                   pitch_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          n_free=n_free, start_competes=False, save_mean=True)
 
@@ -323,6 +343,9 @@ def main(argv=None):
     parser.add_argument("--lesion-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x the lesioned (no COM loop, weak trunk loop) "
                              "variants' mean distance in 10 s over the nominal's")
+    parser.add_argument("--pitch-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x relu(max |trunk pitch| - 9 deg) [rad] of "
+                             "the nominal rollout")
     parser.add_argument("--slow", action="store_true",
                         help="refinement also penalizes a slow (f 0.8, eta 0.9) variant's falls")
     parser.add_argument("--start-from", metavar="SET",
@@ -333,7 +356,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
-                      args.lesion_weight)
+                      args.lesion_weight, args.pitch_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -344,7 +367,7 @@ def main(argv=None):
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
                        lesions=args.lesions, slow=args.slow, robust=args.robust,
-                       lesion_weight=args.lesion_weight)
+                       lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])

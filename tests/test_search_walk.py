@@ -57,3 +57,25 @@ def test_nominal_distance_stops_at_the_fall_and_at_10_s():
     assert np.isclose(float(search_walk.nominal_distance(Traj)), 9.5 - 0.5)
     Traj.status = np.where(Traj.t > 4.0, 1, 0)  # falls after 4 s
     assert np.isclose(float(search_walk.nominal_distance(Traj)), 4.0 - 0.5)
+
+
+def test_pitch_term_is_zero_below_9_deg_and_linear_above():
+    """`--pitch-weight`'s term: relu(max |trunk pitch| before the fall - 9 deg) [rad]."""
+    def traj(peak_deg, fall_at=None, late_peak_deg=0.0):
+        class Traj:  # trunk pitch (q[:, 2]) rising to -peak_deg at sample 50 of 100
+            q = np.zeros((100, 9))
+            status = np.zeros(100, int)
+        Traj.q[:, 2] = -np.deg2rad(peak_deg) * np.sin(np.linspace(0, np.pi, 100))
+        Traj.q[80, 2] = np.deg2rad(late_peak_deg)
+        if fall_at is not None:
+            Traj.status[fall_at:] = 1
+        return Traj
+    term = lambda t: float(search_walk.pitch_term(t))  # noqa: E731
+    peak = np.max(np.sin(np.linspace(0, np.pi, 100)))  # the sampled sine peak (< 1)
+    for below in (0.0, 5.0, 8.99 / peak):
+        assert term(traj(below)) == 0.0
+    excess = [term(traj(d / peak)) for d in (10.0, 11.0, 13.0)]
+    np.testing.assert_allclose(excess, np.deg2rad([1.0, 2.0, 4.0]), rtol=1e-5)
+    # the largest |pitch| counts whichever the sign; samples after the fall do not
+    assert np.isclose(term(traj(5.0, late_peak_deg=12.0)), np.deg2rad(3.0), rtol=1e-5)
+    assert term(traj(5.0, fall_at=70, late_peak_deg=12.0)) == 0.0
