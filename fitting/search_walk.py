@@ -25,6 +25,9 @@ cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the no
 the same vmapped batch. `--export ... --start-from walk` keeps the shipped set's standing
 schedule and initiation pulse (the stage-6 record exported so equals walk.json byte for byte);
 `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+`--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
+past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
+weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
