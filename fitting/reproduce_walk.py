@@ -1,13 +1,17 @@
-"""Rerun the whole search that produced the shipped `walk` set, from `paper_params()`.
+"""Rerun the search of the `walk` set shipped before session 5 (stage 6), from `paper_params()`.
 
 Chains the kept stages of `fitting/search_walk.py` (1, 2, 3 and 6, with the settings of its
 docstring), then the standing schedule (`fitting/search_standing.py`, stages A, B) and the
-initiation pulse (`fitting/search_initiation.py`, stages A, B) of the result; writes each
+initiation pulse (`fitting/search_initiation.py`, stages A, B) of the result. The set shipped
+since session 5 keeps that standing schedule (but for `standing.phase`) and continues from stage
+6 (gk_COM x4, then three `--refine` runs with the lesion term, the last also with the
+trunk-pitch term), with the initiation pulse searched for the second of them: those steps
+(search_walk's docstring) are not rerun here. Writes each
 stage's knobs and cost history, the exported set (`walk.json`, `changes.txt`,
-`standing.changes.txt`, `initiation.changes.txt`), a plot of the cost curves against wall time (`cost_curves.png`) and
-`summary.json` (wall time per stage, final costs, distance of the rerun's knobs from the
-shipped stage-6 knobs). Assess the result with
-`python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
+`standing.changes.txt`, `initiation.changes.txt`), a plot of the cost curves against wall time
+(`cost_curves.png`) and `summary.json` (wall time per stage, final costs, distance of the
+rerun's knobs from the stage-6 knobs, `SHIPPED_KNOBS`: the set shipped before session 5).
+Assess the result with `python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
 
 Usage: python fitting/reproduce_walk.py --out fitting/out/reproduce [--scale 1.0]
   (`--scale` multiplies every stage's generation count; 0.05 is a smoke run.)

@@ -14,24 +14,34 @@ their start values, so an old record exports the same set:
 3. `--refine` stage 2, `fit_walk.quality` (point-8 terms), 10 s, seed 2, sigma 0.04, 120
    generations (records/...-stage3-quality.npy).
 6. `--refine` stage 3, `fit_walk.humanlike`, 20 s, seed 6, sigma 0.03, 100 generations: the
-   shipped set (records/...-stage6-humanlike.npy). Stages 4-5 and the lesion-aware run
-   (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
+   set shipped before session 5 (records/...-stage6-humanlike.npy). Stages 4-5 and the
+   lesion-aware run (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
+   The shipped set since session 5 continues from stage 6 (notebook, sessions 4-5): gk_COM x4
+   on stage 6's knobs (records/...-lesion-gk1x4-start.npy); `--refine` it with `humanlike`,
+   20 s, seed 11, sigma 0.04, 15 generations, `--robust 0.002 --lesion-weight 5`
+   (records/...-lesion-gk1x4-w5-notshipped.npy); `--refine` that over 30 s, seed 12, sigma
+   0.02, 12 generations, same weights (records/...-lesion-30s-w5.npy); `--refine` that over
+   30 s, seed 20, sigma 0.02, 25 generations, `--robust 0.002 --lesion-weight 5
+   --pitch-weight 50`: the shipped walking values (records/2026-12-12-trunk-w50.npy).
 8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
 
 `--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
-the same vmapped batch. `--export ... --start-from walk` keeps the shipped set's standing
-schedule and initiation pulse (the stage-6 record exported so equals walk.json byte for byte);
-`--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+the same vmapped batch. `--export ... --start-from SET` keeps SET's standing schedule and
+initiation pulse: records/2026-12-12-trunk-w50.npy exported `--start-from
+fitting/records/2026-12-12-lesion2-init-notshipped.json` (the pulse searched for
+records/...-lesion-30s-w5.npy; that set itself was not shipped) equals walk.json byte for
+byte; `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
 `--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
 past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
 weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
-initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4).
+initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4); its
+`--pitch-weight 50` refinement (the command above) is the shipped set (session 5).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -51,6 +61,9 @@ Usage:
   python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-gk1x4-start.npy \
       --cost humanlike --seconds 20 --stage3 15 --sigma3 0.04 --seed3 11 --robust 0.002 \
       --lesion-weight 5 --out fitting/out/lesion-gk1x4
+  python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-30s-w5.npy \
+      --cost humanlike --seconds 30 --stage3 25 --sigma3 0.02 --seed3 20 --robust 0.002 \
+      --lesion-weight 5 --pitch-weight 50 --out fitting/out/trunk50
   python fitting/search_walk.py --export KNOBS.npy [--start-from walk] --out DIR  # walk.json
 """
 
