@@ -14,21 +14,34 @@ their start values, so an old record exports the same set:
 3. `--refine` stage 2, `fit_walk.quality` (point-8 terms), 10 s, seed 2, sigma 0.04, 120
    generations (records/...-stage3-quality.npy).
 6. `--refine` stage 3, `fit_walk.humanlike`, 20 s, seed 6, sigma 0.03, 100 generations: the
-   shipped set (records/...-stage6-humanlike.npy). Stages 4-5 and the lesion-aware run
-   (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
+   set shipped before session 5 (records/...-stage6-humanlike.npy). Stages 4-5 and the
+   lesion-aware run (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
+   The shipped set since session 5 continues from stage 6 (notebook, sessions 4-5): gk_COM x4
+   on stage 6's knobs (records/...-lesion-gk1x4-start.npy); `--refine` it with `humanlike`,
+   20 s, seed 11, sigma 0.04, 15 generations, `--robust 0.002 --lesion-weight 5`
+   (records/...-lesion-gk1x4-w5-notshipped.npy); `--refine` that over 30 s, seed 12, sigma
+   0.02, 12 generations, same weights (records/...-lesion-30s-w5.npy); `--refine` that over
+   30 s, seed 20, sigma 0.02, 25 generations, `--robust 0.002 --lesion-weight 5
+   --pitch-weight 50`: the shipped walking values (records/2026-12-12-trunk-w50.npy).
 8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
 
 `--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
-the same vmapped batch. `--export ... --start-from walk` keeps the shipped set's standing
-schedule and initiation pulse (the stage-6 record exported so equals walk.json byte for byte);
-`--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+the same vmapped batch. `--export ... --start-from SET` keeps SET's standing schedule and
+initiation pulse: records/2026-12-12-trunk-w50.npy exported `--start-from
+fitting/records/2026-12-12-lesion2-init-notshipped.json` (the pulse searched for
+records/...-lesion-30s-w5.npy; that set itself was not shipped) equals walk.json byte for
+byte; `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+`--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
+past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
+weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
-initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4).
+initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4); its
+`--pitch-weight 50` refinement (the command above) is the shipped set (session 5).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -48,6 +61,9 @@ Usage:
   python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-gk1x4-start.npy \
       --cost humanlike --seconds 20 --stage3 15 --sigma3 0.04 --seed3 11 --robust 0.002 \
       --lesion-weight 5 --out fitting/out/lesion-gk1x4
+  python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-30s-w5.npy \
+      --cost humanlike --seconds 30 --stage3 25 --sigma3 0.02 --seed3 20 --robust 0.002 \
+      --lesion-weight 5 --pitch-weight 50 --out fitting/out/trunk50
   python fitting/search_walk.py --export KNOBS.npy [--start-from walk] --out DIR  # walk.json
 """
 
@@ -203,9 +219,20 @@ def lesion_term(lesioned_distance, nominal):
     return jnp.mean(jnp.clip(ratio, 0.0, 1.5))
 
 
-def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0):
-    """Per knob record: the nominal cost, its 10 s distance, and each `LESIONED` variant's
-    distance and fall time in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
+PITCH_MARGIN = float(np.deg2rad(9.0))  # rad: `pitch_term`'s hinge, below point 8's 10 deg
+
+
+def pitch_term(traj):
+    """relu(max |trunk pitch| before the fall - `PITCH_MARGIN`) [rad] of the rollout `traj`
+    (`--pitch-weight`; point 8 bounds the pitch by 10 deg)."""
+    return jax.nn.relu(fit_walk.max_trunk_pitch(traj) - PITCH_MARGIN)
+
+
+def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
+                  pitch_weight=0.0):
+    """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
+    `pitch_term`, and each `LESIONED` variant's distance and fall time in `VARIANT_SECONDS`
+    (None: up to the end), as printed rows."""
     rows = []
     for path in paths:
         p = params_at(jnp.asarray(load_knobs(path)))
@@ -214,8 +241,11 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         distance, up = (np.asarray(x) for x in lesion_outcome(p))
         base = float(cost(traj, p, None))
         term = float(lesion_term(distance, nominal))
+        pitch = float(pitch_term(traj))
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
-                     "total": base + lesion_weight * term,
+                     "pitch_term": pitch,
+                     "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
+                     "total": base + lesion_weight * term + pitch_weight * pitch,
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
@@ -231,7 +261,8 @@ def slow_survival(p):
     return _outcome(p, sweep.grid_members(p, axes))[1]
 
 
-def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0):
+def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0,
+              pitch_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized); with
     `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down. With
@@ -239,7 +270,9 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
     scaled by 1 + `robust`: a gait that only walks on one rounding of its rollout (the search
     is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept.
     With `lesion_weight` W > 0, plus W x `lesion_term`: the lesioned variants' distance walked
-    in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch)."""
+    in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch). With
+    `pitch_weight` W > 0, plus W x `pitch_term` of the nominal rollout (max trunk pitch past
+    9 deg)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -250,6 +283,8 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
         if lesion_weight:
             total = total + lesion_weight * lesion_term(lesion_outcome(p)[0],
                                                         nominal_distance(traj))
+        if pitch_weight:
+            total = total + pitch_weight * pitch_term(traj)
         if robust:
             nudged = eqx.tree_at(lambda q: q.initial.planted_hip_speed, p,
                                  p.initial.planted_hip_speed * (1.0 + robust))
@@ -263,12 +298,13 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False,
-           n_free=None, robust=0.0, lesion_weight=0.0):
+           n_free=None, robust=0.0, lesion_weight=0.0, pitch_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
-    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight),
+    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight,
+                                   pitch_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          n_free=n_free, start_competes=False, save_mean=True)
 
@@ -324,6 +360,9 @@ def main(argv=None):
     parser.add_argument("--lesion-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x the lesioned (no COM loop, weak trunk loop) "
                              "variants' mean distance in 10 s over the nominal's")
+    parser.add_argument("--pitch-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x relu(max |trunk pitch| - 9 deg) [rad] of "
+                             "the nominal rollout")
     parser.add_argument("--slow", action="store_true",
                         help="refinement also penalizes a slow (f 0.8, eta 0.9) variant's falls")
     parser.add_argument("--start-from", metavar="SET",
@@ -334,7 +373,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
-                      args.lesion_weight)
+                      args.lesion_weight, args.pitch_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -345,7 +384,7 @@ def main(argv=None):
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
                        lesions=args.lesions, slow=args.slow, robust=args.robust,
-                       lesion_weight=args.lesion_weight)
+                       lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])
