@@ -160,9 +160,11 @@ def worker_forward(args):
         noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, 9), dtype)
         states = jax.vmap(lambda e: eqx.tree_at(lambda s: s.plant.qd, state,
                                                 state.plant.qd + e))(noise)
-        if len(devices) > 1:
-            states = jax.device_put(states, sharding)
         fn = jax.vmap(lambda s: rollout(params, s, bdrive, nb)[0])
+        if len(devices) > 1:  # each device its own slice, as `run_sweep(devices=...)` does
+            states = jax.device_put(states, sharding)
+            fn = jax.shard_map(fn, mesh=sharding.mesh, in_specs=sharding.spec,
+                               out_specs=sharding.spec, check_vma=False)
         compiled, compile_s = _compile(jax, fn, states)
         t = _timed(lambda: jax.block_until_ready(compiled(states)),
                    max(1, args.repeats if batch <= 128 else args.repeats // 2))

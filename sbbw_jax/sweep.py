@@ -27,6 +27,7 @@ This module does not import matplotlib (`plotting.sweep_map` draws a `SweepResul
 
 import csv
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -402,6 +403,17 @@ def _summarize_batch(members: Member, seconds: float, kind: str, window_s: float
     return jax.vmap(lambda m: summarize(m, seconds, kind, window_s))(members)
 
 
+@functools.partial(jax.jit, static_argnums=(0, 2, 3, 4))
+def _summarize_sharded(mesh, members: Member, seconds: float, kind: str,
+                       window_s: float) -> Summary:
+    """`_summarize_batch` on each device's slice of the batch (`shard_map` over the mesh's
+    "batch" axis): each device runs its own members' loop, with no cross-device traffic in
+    it (the partitioner would otherwise exchange the delay lines' rows every step)."""
+    spec = jax.sharding.PartitionSpec("batch")
+    return jax.shard_map(lambda m: _summarize_batch(m, seconds, kind, window_s), mesh=mesh,
+                         in_specs=spec, out_specs=spec, check_vma=False)(members)
+
+
 # ---------------------------------------------------------------------------------------
 # Running a sweep
 
@@ -518,7 +530,8 @@ def run_sweep(params: ModelParams, axes: Sequence[Axis], seconds: float = 2.0, *
         chunk = jtu.tree_map(lambda x, pad=pad: x[pad], members)
         if sharding is not None:
             chunk = jax.device_put(chunk, sharding)
-        out = _summarize_batch(chunk, float(seconds), kind, float(window_s))
+        out = (_summarize_batch(chunk, float(seconds), kind, float(window_s)) if mesh is None
+               else _summarize_sharded(mesh, chunk, float(seconds), kind, float(window_s)))
         parts.append({name: np.asarray(getattr(out, name))[:hi - lo]
                       for name in SUMMARY_FIELDS})
         if manager is not None:

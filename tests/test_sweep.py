@@ -335,12 +335,12 @@ SHARDED = textwrap.dedent("""
     axes = [sweep.lesion_axis(["none", "weak_trunk_loop", "weak_i2"])]
     kw = dict(window_s=0.05, chunk_size=3, progress=False)  # sharded: 4, one padded member
     plain = sweep.run_sweep(params, axes, 0.1, **kw)
-    compiled, seen = sweep._summarize_batch, []
-    def spy(members, *args):  # records how each chunk's outputs are laid out
-        out = compiled(members, *args)
+    compiled, seen = sweep._summarize_sharded, []
+    def spy(mesh, members, *args):  # records how each chunk's outputs are laid out
+        out = compiled(mesh, members, *args)
         seen.append(len(out.distance_m.sharding.device_set))
         return out
-    sweep._summarize_batch = spy
+    sweep._summarize_sharded = spy
     sharded = sweep.run_sweep(params, axes, 0.1, devices=2, **kw)
     print("DEVICES", seen[0],
           sharded.settings["devices"], plain.settings["devices"],
