@@ -107,6 +107,8 @@ def _product_and_sum(subscripts, *operands):
 @functools.cache
 def _einsum(subscripts):
     fused = custom_vmap(functools.partial(_product_and_sum, subscripts))
+    inputs, output = subscripts.split("->")
+    inputs = inputs.split(",")
 
     @fused.def_vmap
     def _batched(axis_size, in_batched, *operands):  # batched operands lead with the batch axis
@@ -114,9 +116,8 @@ def _einsum(subscripts):
         if not any(in_batched):
             return _product_and_sum(subscripts, *operands), False
         batch = next(c for c in string.ascii_letters if c not in subscripts)
-        inputs, output = subscripts.split("->")
-        inputs = [batch + spec if b else spec for spec, b in zip(inputs.split(","), in_batched)]
-        batched = ",".join(inputs) + "->" + batch + output
+        specs = [batch + spec if b else spec for spec, b in zip(inputs, in_batched)]
+        batched = ",".join(specs) + "->" + batch + output
         if _xla_cpu.hoisting_enabled():  # a dot would keep XLA from hoisting the loop
             return _product_and_sum(batched, *operands), True
         return jnp.einsum(batched, *operands), True
@@ -124,9 +125,6 @@ def _einsum(subscripts):
     @jax.custom_jvp
     def contract(*operands):
         return fused(*operands)
-
-    inputs, output = subscripts.split("->")
-    inputs = inputs.split(",")
 
     @functools.partial(contract.defjvp, symbolic_zeros=True)
     def _jvp(primals, tangents):  # linear in each operand
