@@ -2,17 +2,22 @@
 for the nominal set, the +-30 % sensitivity variants (Fig. 18) and the lesions (Fig. 19).
 
 `floquet.model_floquet`: the map from the state at one pattern-generator phase crossing to the
-next, Jacobian by `jax.jacfwd` of the one-stride rollout w.r.t. the continuous state (q but the
-hip's x, qd, activation filters, cerebellar filters; 57 numbers), all 13 members in one vmapped call. In the
-parameter set's own mode (hard thresholds: the set that walks; the Jacobian then omits the
-saltation terms of the contact and threshold switches), or smooth with `--smooth EPS` (exact
-for the smoothed model, which may not walk: the shipped walk set smoothed with eps 10 falls).
+next, its largest multipliers by Arnoldi on forward-mode products of the one-stride rollout
+w.r.t. the whole section vector (plant, contact anchors, delay-line history: about 6300
+numbers), one member after another, from the section after `--strides` - 1 strides (default
+12: t = 9.2 s at f_PG 1.3, past the start's transient). In the parameter set's own mode (hard
+thresholds: the set that walks; the multipliers are those of the fixed-step map, which a small
+enough perturbation cannot switch differently), or smooth with `--smooth EPS` (exact for the
+smoothed model, which may not walk: the shipped walk set smoothed with eps 10 falls).
+Beyond the linearization, `floquet.orbit_response` kicks the nominal walk's plant state by
+0.1-3 % in random directions and follows it 12 strides (one vmapped batch).
 
-Usage: python experiments/p16_floquet.py [--strides 4] [--smooth 10] [--params FILE] [--quick]
+Usage: python experiments/p16_floquet.py [--strides 13] [--smooth 10] [--params FILE] [--quick]
 """
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from sbbw_jax import analysis, floquet, report, sweep
 
@@ -26,7 +31,7 @@ def main(argv=None):
     run = report.experiment_args(__doc__, "F1", seconds=0.0, quick_seconds=0.0, argv=argv,
                                  extra=_extra)
     p = run.params if run.args.smooth is None else analysis.smooth(run.params, run.args.smooth)
-    strides = run.args.strides or (1 if run.quick else 4)
+    strides = run.args.strides or (1 if run.quick else 13)
     sens = sweep.sensitivity_axis() if not run.quick else sweep.sensitivity_axis(["gk2"], [1.3])
     les = sweep.lesion_axis(["no_com_loop", "weak_trunk_loop", "weak_i2", "no_reflex"]
                             if not run.quick else ["no_reflex"])
@@ -36,8 +41,10 @@ def main(argv=None):
     labels = list(sens.labels) + [f"lesion {n}" for n in les.labels]
     res = floquet.model_floquet(batch, strides=strides)
     rows = [{"variant": k, **r} for k, r in zip(labels, res, strict=True)]
-    fig = report.new_figure(figsize=(9, 4))
-    ax = fig.add_subplot()
+    kicks = floquet.orbit_response(p, section=strides - 1, strides=2 if run.quick else 12,
+                                   directions=2 if run.quick else 4)
+    fig = report.new_figure(figsize=(13, 4))
+    ax = fig.add_subplot(1, 2, 1)
     radii = [r["spectral_radius"] for r in rows]
     ax.bar(range(len(rows)), radii, color=["tab:green" if r["stable"] else
                                            "tab:blue" if r["valid"] else "0.6" for r in rows])
@@ -47,6 +54,18 @@ def main(argv=None):
     ax.set_ylabel("largest |multiplier|")
     ax.set_title("F1 stride-map spectral radius (green: stable orbit, blue: unstable, grey: "
                  "no stride, finite-time map)", fontsize="small")
+    ax = fig.add_subplot(1, 2, 2)
+    k = range(1, kicks["jitter"].shape[0] + 1)
+    for a, dev, fell in zip(kicks["amplitudes"], kicks["deviation"], kicks["fell"],
+                            strict=True):
+        ax.plot(k, np.median(dev, axis=0), marker=".",
+                label=f"kick {a:.1%} of |x| ({fell.sum()}/{fell.size} fell)")
+    ax.plot(k, kicks["jitter"], "k--", lw=0.8, label="unkicked stride-to-stride change")
+    ax.set_yscale("log")
+    ax.set_xlabel("strides after the kick")
+    ax.set_ylabel("|x - x unkicked| / |x| (median over directions)")
+    ax.set_title(f"nominal walk kicked at t = {kicks['section_time_s']:.1f} s", fontsize="small")
+    ax.legend(fontsize="x-small")
     fig.savefig(run.figure_path("floquet.png"), dpi=100)
     nominal = rows[0]
     if nominal["valid"]:
@@ -62,6 +81,10 @@ def main(argv=None):
                 f"{nominal['spectral_radius']:.3g}")
         verdict = "computed: no periodic orbit (the model falls within the first stride)"
     valid = sum(r["valid"] for r in rows)
+    response = [{"amplitude": float(a), "fell": int(f.sum()), "kicked": int(f.size),
+                 "median_deviation_last_stride": float(np.median(d[:, -1]))}
+                for a, d, f in zip(kicks["amplitudes"], kicks["deviation"], kicks["fell"],
+                                   strict=True)]
     return report.finish(run, {
         "id": "F1", "result": "orbital stability: largest Floquet multiplier (beyond the paper)",
         "paper": "(not in the paper; a stable limit cycle implied by Fig. 9)",
@@ -69,22 +92,23 @@ def main(argv=None):
         "verdict": verdict,
         "criterion": "stable orbit: stride-map residual |P(x) - x| / |x| < 10 % and all |multipliers| < 1",
         "variants": rows,
+        "kicks": response, "unkicked_stride_change": kicks["jitter"],
         "settings": {"strides": strides, "mode": "as the set (hard)" if run.args.smooth is None
                      else f"smooth eps {run.args.smooth:g}"},
-        "notes": ["Mode: " + ("the set's hard thresholds; the forward-mode Jacobian omits the "
-                              "saltation terms at contact/threshold switches, so the multipliers "
-                              "are those of the smooth flow between events"
+        "notes": ["Mode: " + ("the set's hard thresholds; the fixed-step map is smooth near the "
+                              "orbit (a switch that happens at a step keeps happening there under "
+                              "a small enough perturbation), so these are its multipliers; what a "
+                              "larger perturbation does by moving a switch by whole steps is not "
+                              "in them (the kick rows are)"
                               if run.args.smooth is None else
                               f"smooth, eps {run.args.smooth:g}") + ".",
-                  "The multipliers are the eigenvalues of the 57 x 57 block of the continuous "
-                  "state only: the full stride map also has the delay-line history (~6000 "
-                  "numbers) as coordinates, and a block's eigenvalues need not bound the full "
-                  "map's. A largest |multiplier| > 1 here while the hard-mode walk repeats its "
-                  "stride for 10 s (P3: cycle spread < 1 %) points at these two omissions "
-                  "(saltation, delay history) rather than at an unstable gait.",
-                  "Delay lines and contact anchors at the section are held at the nominal "
-                  "orbit's values (see sbbw_jax/floquet.py); the pattern-generator phase is the "
-                  "section coordinate."],
+                  "The multipliers are those of the whole stride map: plant, contact anchors "
+                  "and the delay lines' history are its coordinates (sbbw_jax/floquet.py); "
+                  "the pattern-generator phase is the section coordinate.",
+                  "The walk is a bounded attractor near a periodic orbit, not a hyperbolic "
+                  "limit cycle: its own stride-to-stride change stays at about 1 %, its "
+                  "local multiplier is a little above 1, and kicks grow to the attractor's "
+                  "spread or fell it (the kick rows; docs/notes/2026-12-12-floquet.md)."],
     })
 
 

@@ -9,6 +9,7 @@ Usage: python experiments/run_all.py [--quick] [--params FILE_OR_NAME] [--out DI
 
 import argparse
 import importlib.util
+import json
 import pathlib
 import sys
 import time
@@ -57,6 +58,8 @@ def main(argv=None):
         t0 = time.monotonic()
         try:
             _load(name).main(sub)
+            data = json.loads((out / "result.json").read_text())  # its time, for --only runs
+            analysis.write_result(out, {**data, "wall_s": round(time.monotonic() - t0, 1)})
             result = report.load_result(out)
         except Exception as e:  # report the failure, keep going
             traceback.print_exc()
@@ -72,11 +75,14 @@ def main(argv=None):
             old = pathlib.Path(args.out) / exp_id / "result.json"
             if exp_id not in done and old.exists():
                 results.append(report.load_result(old.parent))
+                if results[-1].get("wall_s") is not None:
+                    timings[exp_id] = results[-1]["wall_s"]
         order = [i for i, _ in SCRIPTS]
         results.sort(key=lambda r: order.index(r["id"]) if r["id"] in order else 99)
     wall = time.monotonic() - start
     command = "python experiments/run_all.py" + (" --quick" if args.quick else "") + (
-        f" --params {args.params}" if args.params else "")
+        f" --params {args.params}" if args.params else "") + (
+        f" --only {args.only}" if args.only else "")
     report.write_report(results, args.report, wall_s=wall, quick=args.quick, timings=timings,
                         command=command)
     print(f"wrote {args.report} in {wall:.0f} s", file=sys.stderr)

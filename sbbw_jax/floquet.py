@@ -1,18 +1,27 @@
-"""Orbital stability: Floquet multipliers of the stride map, Jacobian by forward-mode autodiff.
+"""Orbital stability: Floquet multipliers of the stride map, from forward-mode products.
 
 Section. The pattern generator is a clock (phase = phase0 + f_PG t), so the Poincare section
 "phase crossing" is the fixed time grid t_k = k T, T = 1 / f_PG (rounded to whole steps of dt;
-the phase then misses the section by < dt f_PG cycles). The stride map P sends the continuous
-state x at t_k, x = (q without the hip's x, qd, muscle activation filters, cerebellar filter
-states), 8 + 9 + 36 + 4 = 57 numbers, to x at t_{k+1}; the phase itself is the section
-coordinate (its multiplier 1 is the clock's, left out), and the hip's forward position is left
-out because on flat ground the dynamics are invariant to it (it grows by a step length per
-stride and has the neutral multiplier 1). The delay lines and contact anchors at t_k are held at the nominal
-orbit's values (parameters of P, not coordinates: the full delay-line state has ~6000 numbers).
-dP/dx is `jax.jacfwd` of the one-stride rollout; its eigenvalues are the Floquet multipliers
-(stable orbit: all |lambda| < 1). In hard mode the Jacobian omits the saltation terms of the
-threshold events (contact switches); use smooth mode (`analysis.smooth`) for the exact
-multipliers of the smoothed model.
+the phase then misses the section by < dt f_PG cycles). The stride map P sends the section
+vector z at t_k to z at t_{k+1}. z is everything in `ModelState` that evolves and is neither a
+clock nor a label (`section_vector`, about 6300 numbers at dt 0.5 ms):
+- the plant: q without the hip's x, qd, muscle activation filters, cerebellar filters (57,
+  `plant_vector`);
+- the contact anchors relative to the hip's x (4) and the cerebellar input one step ago (4);
+- the three delay lines' taps, newest first (n_taps x 31): the delayed feedback's history,
+  without which a delayed loop's effect on a perturbation is cut off at the section.
+Held, not coordinates: t and the phase (the section coordinate, multiplier 1), the hip's x (on
+flat ground the dynamics are invariant to it: neutral multiplier 1), the stick/slip flags (0/1,
+decided once per step), the ring buffers' heads and the status.
+
+The multipliers are the eigenvalues of dP/dz of largest modulus (stable orbit: all |lambda| <
+1), by ARPACK's implicitly restarted Arnoldi method (`scipy.sparse.linalg.eigs`, SciPy being a
+dependency of JAX) on `jax.jvp` products, about 40 strides of tangent each; a map of at most
+`DENSE_MAX` coordinates gets its full Jacobian by `jax.jacfwd`. In hard mode the fixed-step map
+is smooth near the orbit (a threshold that switches at a step keeps switching at that step
+under a small enough perturbation), so these are the discrete map's multipliers; what a larger
+perturbation does by moving a switch by whole steps is not in them
+(docs/notes/2026-12-12-floquet.md).
 
 When a rollout falls before completing a stride there is no periodic orbit: `model_floquet`
 then returns the finite-time Jacobian of the map from t = 0 over 90 % of the time to the fall,
@@ -25,21 +34,44 @@ import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
+from scipy.sparse.linalg import ArpackError, LinearOperator, eigs
 
 from .constants import STATUS_INVALID, STATUS_OK
+from .delays import DelayLine
 from .dynamics import ContinuousState
 from .params import ModelParams
 from .state import ModelState, initial_state
 from .step import step
 from .validate import mark_invalid
 
-N_STATE = 57
+PLANT_SIZE = 57  # q[1:] (8), qd (9), activation filters (36), cerebellar filters (4)
+DENSE_MAX = 64  # maps with at most this many coordinates: dense Jacobian
+N_MULTIPLIERS = 6  # how many of the largest multipliers the Arnoldi method finds
 
 
-def multipliers(map_fn, x0) -> np.ndarray:
-    """Eigenvalues of `jax.jacfwd(map_fn)(x0)` sorted by modulus, largest first (host)."""
-    jac = np.asarray(jax.jacfwd(map_fn)(jnp.asarray(x0)))
-    return sort_eigenvalues(np.linalg.eigvals(jac))
+def multipliers(map_fn, x0, jvp_fn=None, k: int = N_MULTIPLIERS) -> np.ndarray:
+    """Eigenvalues of d map_fn / dx at `x0`, sorted by modulus, largest first (host).
+
+    All of them from `jax.jacfwd` for at most `DENSE_MAX` coordinates; else the `k` largest by
+    ARPACK on Jacobian-vector products (`jvp_fn(v)` if given, e.g. a jitted one, else
+    `jax.jvp(map_fn, (x0,), (v,))`).
+    """
+    x0 = jnp.asarray(x0)
+    size = x0.shape[0]
+    if size <= DENSE_MAX:
+        return sort_eigenvalues(np.linalg.eigvals(np.asarray(jax.jacfwd(map_fn)(x0))))
+    if jvp_fn is None:
+        def jvp_fn(v):
+            return jax.jvp(map_fn, (x0,), (v,))[1]
+
+    def matvec(v):
+        return np.asarray(jvp_fn(jnp.asarray(v.ravel(), x0.dtype)), np.float64)
+
+    operator = LinearOperator((size, size), matvec=matvec, dtype=np.float64)
+    tol = 1e-8 if x0.dtype == jnp.float64 else 1e-4
+    values = eigs(operator, k=k, which="LM", ncv=max(4 * k, 20), tol=tol,
+                  return_eigenvectors=False)
+    return sort_eigenvalues(values)
 
 
 def sort_eigenvalues(values: np.ndarray) -> np.ndarray:
@@ -61,6 +93,35 @@ def plant_from_vector(plant: ContinuousState, x) -> ContinuousState:
                            cerebellum=x[53:57].reshape(2, 2), phase=plant.phase)
 
 
+def _ages(line: DelayLine):
+    """Ring-buffer row of each tap, newest first."""
+    n_taps = line.buffer.shape[0]
+    return (line.head - jnp.arange(n_taps)) % n_taps
+
+
+def section_vector(state: ModelState):
+    """z (module docstring): plant (57), anchors - hip x (4), previous cerebellar input (4),
+    the sensory, cortical and motor taps newest first; shape (65 + n_taps * 31,)."""
+    lines = (state.sensory, state.cortical, state.motor)
+    return jnp.concatenate([plant_vector(state.plant), state.contact.anchor - state.plant.q[0],
+                            state.previous_estimate.ravel()]
+                           + [line.buffer[_ages(line)].ravel() for line in lines])
+
+
+def state_from_section(state: ModelState, z) -> ModelState:
+    """`state` with its section vector replaced by `z` (the held parts kept)."""
+    plant = plant_from_vector(state.plant, z[:PLANT_SIZE])
+    anchor = z[PLANT_SIZE:PLANT_SIZE + 4] + state.plant.q[0]
+    previous = z[PLANT_SIZE + 4:PLANT_SIZE + 8].reshape(2, 2)
+    lines, i = [], PLANT_SIZE + 8
+    for line in (state.sensory, state.cortical, state.motor):
+        taps = z[i:i + line.buffer.size].reshape(line.buffer.shape)
+        lines.append(DelayLine(jnp.zeros_like(line.buffer).at[_ages(line)].set(taps), line.head))
+        i += line.buffer.size
+    return eqx.tree_at(lambda s: (s.plant, s.contact.anchor, s.previous_estimate, s.sensory,
+                                  s.cortical, s.motor), state, (plant, anchor, previous, *lines))
+
+
 def advance(params: ModelParams, state: ModelState, n_steps: int, horizon=None) -> ModelState:
     """`state` after `n_steps` steps (no drive); steps from `horizon` on (traced) are skipped."""
     def body(s, i):
@@ -72,12 +133,11 @@ def advance(params: ModelParams, state: ModelState, n_steps: int, horizon=None) 
 
 
 def stride_map(params: ModelParams, state: ModelState, n_steps: int, horizon=None):
-    """P(x): the plant vector after `n_steps` (or `horizon`) steps from `state` with its
-    plant vector replaced by x; returns (x', status) for `jax.jacfwd(..., has_aux=True)`."""
-    def fn(x):
-        s = eqx.tree_at(lambda s: s.plant, state, plant_from_vector(state.plant, x))
-        s = advance(params, s, n_steps, horizon)
-        return plant_vector(s.plant), s.status
+    """P(z): the section vector after `n_steps` (or `horizon`) steps from `state` with its
+    section vector replaced by z; returns (z', status)."""
+    def fn(z):
+        s = advance(params, state_from_section(state, z), n_steps, horizon)
+        return section_vector(s), s.status
     return fn
 
 
@@ -100,11 +160,29 @@ def _sections(params: ModelParams, n: int, strides: int):
 
 
 @eqx.filter_jit
-def _jacobians(params: ModelParams, states: ModelState, n: int, horizons):
-    def one(p, s, h):
-        jac, status = jax.jacfwd(stride_map(p, s, n, h), has_aux=True)(plant_vector(s.plant))
-        return jac, status
-    return jax.vmap(one)(params, states, horizons)
+def _stride_jvp(params: ModelParams, state: ModelState, n: int, horizon, v):
+    """dP/dz v at `state`'s section vector, and the status after the stride (one member)."""
+    _, dz, status = jax.jvp(stride_map(params, state, n, horizon), (section_vector(state),),
+                            (v,), has_aux=True)
+    return dz, status
+
+
+def _member_multipliers(params: ModelParams, state: ModelState, n: int, horizon):
+    """(largest `N_MULTIPLIERS` multipliers or NaNs if the tangent is not finite, status)."""
+    z0 = section_vector(state)
+    status = int(_stride_jvp(params, state, n, horizon, jnp.zeros_like(z0))[1])
+    if status == STATUS_INVALID:
+        return np.full(N_MULTIPLIERS, np.nan), status
+
+    def jvp_fn(v):
+        dz = _stride_jvp(params, state, n, horizon, v)[0]
+        if not np.all(np.isfinite(np.asarray(dz))):
+            raise FloatingPointError("non-finite tangent")
+        return dz
+    try:
+        return multipliers(None, z0, jvp_fn), status
+    except (FloatingPointError, ArpackError):
+        return np.full(N_MULTIPLIERS, np.nan), status
 
 
 def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
@@ -113,12 +191,14 @@ def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
 
     Walks `strides` strides from the walking start (one vmapped rollout), takes the last
     complete stride before any fall as the map's start section (the last one, k = strides - 1,
-    if it does not fall), and computes every member's 57 x 57 Jacobian in one vmapped
-    `jax.jacfwd`. Per member: `valid` (a complete stride without falling), `section_time_s`,
-    `horizon_s`, `multipliers` ([re, im] of the 6 largest), `spectral_radius`, `stable`
-    (radius < 1, valid only), `residual` |P(x) - x| / |x| at the section (small on a periodic
-    orbit), `fall_time_s`, `note` (members with invalid parameters: `valid` False and a note
-    saying so).
+    if it does not fall), and finds each member's largest multipliers of the full stride map
+    (module docstring; one compiled tangent rollout for all members). Per member: `valid` (a
+    complete stride without falling), `section_time_s`, `horizon_s`, `multipliers` ([re, im]
+    of the `N_MULTIPLIERS` largest), `spectral_radius`, `stable` (radius < 1, valid only),
+    `residual` |P(x) - x| / |x| of the plant vector x at the section (small on a periodic
+    orbit), `section_residual` the same of the whole section vector (delay-line taps too),
+    `fall_time_s`, `note` (members with invalid parameters: `valid` False and a note saying
+    so).
     """
     freq = np.asarray(params.pattern.frequency).ravel()
     if not np.allclose(freq, freq[0]):
@@ -142,17 +222,19 @@ def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
     ks = np.asarray(ks)
     start = jtu.tree_map(lambda a: a[np.arange(size), ks], states)
     after = jtu.tree_map(lambda a: a[np.arange(size), np.minimum(ks + 1, strides)], states)
-    jac, status = _jacobians(params, start, n, jnp.asarray(horizons))
-    jac, status = np.asarray(jac), np.asarray(status)
-    x0 = np.asarray(jax.vmap(plant_vector)(start.plant))
-    x1 = np.asarray(jax.vmap(plant_vector)(after.plant))
+    results = [_member_multipliers(*jtu.tree_map(lambda a, i=i: a[i], (params, start)), n,
+                                   jnp.asarray(horizons[i])) for i in range(size)]
+    status = np.asarray([r[1] for r in results])
+    z0 = np.asarray(jax.vmap(section_vector)(start))
+    z1 = np.asarray(jax.vmap(section_vector)(after))
     out = []
     for i in range(size):
         ok = bool(valid[i] and status[i] == STATUS_OK)
-        lam = sort_eigenvalues(np.linalg.eigvals(jac[i])) if np.all(np.isfinite(jac[i])) \
-            else np.full(N_STATE, np.nan)
+        lam = results[i][0]
         radius = float(np.abs(lam[0]))
-        residual = float(np.linalg.norm(x1[i] - x0[i]) / max(np.linalg.norm(x0[i]), 1e-12))
+        residual, section_residual = (
+            float(np.linalg.norm(b - a) / max(np.linalg.norm(a), 1e-12))
+            for a, b in ((z0[i, :PLANT_SIZE], z1[i, :PLANT_SIZE]), (z0[i], z1[i])))
         if status[i] == STATUS_INVALID:
             note = "invalid parameters (a rule of validate.params_valid fails): not run"
         elif ok:
@@ -166,9 +248,60 @@ def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
         out.append({
             "valid": ok, "section_time_s": float(ks[i] * period),
             "horizon_s": float(horizons[i] * dt), "period_s": float(period),
-            "multipliers": [[float(v.real), float(v.imag)] for v in lam[:6]],
+            "multipliers": [[float(v.real), float(v.imag)] for v in lam],
             "spectral_radius": radius, "stable": bool(ok and radius < 1),
             "residual": residual if ok else None,
+            "section_residual": section_residual if ok else None,
             "fall_time_s": None if fall[i] < 0 else float(fall[i]), "note": note,
         })
     return out
+
+
+@eqx.filter_jit
+def _kicked_sections(params: ModelParams, state: ModelState, n: int, strides: int, z_starts):
+    """Section vectors after each of `strides` strides from `state` with its section vector
+    replaced by each row of `z_starts` (kicks, strides, size), and each end status (kicks,)."""
+    def one(z):
+        def body(s, _):
+            s2 = advance(params, s, n)
+            return s2, section_vector(s2)
+        end, zs = jax.lax.scan(body, state_from_section(state, z), None, length=strides)
+        return zs, end.status
+    return jax.vmap(one)(z_starts)
+
+
+def orbit_response(params: ModelParams, section: int = 12, strides: int = 12,
+                   amplitudes=(1e-3, 3e-3, 1e-2, 3e-2), directions: int = 4,
+                   seed: int = 0) -> dict:
+    """How one set's walk answers kicks of its plant state: nonlinear, beyond the multipliers.
+
+    From the walking start's section `section` (t = section T), the plant vector x is moved by
+    a |x| d for each amplitude a and `directions` random unit directions d (in plant
+    coordinates), and every kicked copy is walked `strides` strides with the unkicked one, in
+    one vmapped batch. Returns (host arrays): `deviation` (amplitudes, directions, strides),
+    |x_k - x_k^0| / |x_k^0| of the plant vector against the unkicked walk at each section;
+    `fell` (amplitudes, directions); `jitter` (strides,), the unkicked walk's own
+    stride-to-stride plant residual (a kicked walk back on the attractor deviates by about
+    that much); `section_time_s`.
+    """
+    n = stride_steps(params)
+    start = jtu.tree_map(lambda a: a[0, -1],
+                         _sections(jtu.tree_map(lambda a: a[None], params), n, section))
+    z0 = np.asarray(section_vector(start))
+    x0 = z0[:PLANT_SIZE]
+    d = np.random.default_rng(seed).normal(size=(len(amplitudes), directions, PLANT_SIZE))
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    kicks = np.zeros((len(amplitudes), directions, z0.shape[0]))
+    kicks[..., :PLANT_SIZE] = np.asarray(amplitudes)[:, None, None] * np.linalg.norm(x0) * d
+    starts = np.concatenate([z0[None], (z0 + kicks).reshape(-1, z0.shape[0])])
+    zs, status = _kicked_sections(params, start, n, strides, jnp.asarray(starts, z0.dtype))
+    x = np.asarray(zs)[..., :PLANT_SIZE]
+    nominal, kicked = x[0], x[1:].reshape(len(amplitudes), directions, strides, PLANT_SIZE)
+    deviation = (np.linalg.norm(kicked - nominal, axis=-1)
+                 / np.linalg.norm(nominal, axis=-1))
+    track = np.concatenate([x0[None], nominal])
+    jitter = np.linalg.norm(np.diff(track, axis=0), axis=-1) / np.linalg.norm(track[:-1], axis=-1)
+    return {"amplitudes": np.asarray(amplitudes), "deviation": deviation,
+            "fell": np.asarray(status)[1:].reshape(len(amplitudes), directions) != STATUS_OK,
+            "jitter": jitter,
+            "section_time_s": section * n * params.config.dt}

@@ -99,10 +99,44 @@ def test_plant_vector_round_trip():
     p = sbbw_jax.paper_params()
     plant = sbbw_jax.initial_state(p).plant
     x = floquet.plant_vector(plant)
-    assert x.shape == (floquet.N_STATE,)
+    assert x.shape == (floquet.PLANT_SIZE,)
     back = floquet.plant_from_vector(plant, x)
     for a, b in zip(jax.tree.leaves(back), jax.tree.leaves(plant), strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_section_vector_round_trip_and_tap_order():
+    import equinox as eqx
+    import sbbw_jax
+    from sbbw_jax import delays
+    p = sbbw_jax.paper_params()
+    s = sbbw_jax.initial_state(p)
+    for k in range(3):  # a head away from 0, distinct rows
+        s = eqx.tree_at(lambda t: t.sensory, s, delays.push(s.sensory, jnp.full(9, k + 1.0)))
+    z = floquet.section_vector(s)
+    n_taps = p.config.n_taps
+    assert z.shape == (floquet.PLANT_SIZE + 8 + 31 * n_taps,)
+    sensory = z[floquet.PLANT_SIZE + 8:floquet.PLANT_SIZE + 8 + 9 * n_taps].reshape(n_taps, 9)
+    np.testing.assert_array_equal(sensory[:3, 0], [3.0, 2.0, 1.0])  # newest first
+    back = floquet.state_from_section(s, z)
+    for a, b in zip(jax.tree.leaves(back), jax.tree.leaves(s), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    # anchors are relative to the hip: shifting the hip and the anchors leaves z unchanged
+    moved = eqx.tree_at(lambda t: (t.plant.q, t.contact.anchor), s,
+                        (s.plant.q.at[0].add(0.7), s.contact.anchor + 0.7))
+    np.testing.assert_allclose(floquet.section_vector(moved), z, atol=1e-6)
+
+
+def test_arnoldi_multipliers_match_the_dense_ones():
+    rng = np.random.default_rng(3)
+    size = floquet.DENSE_MAX + 36
+    a = rng.normal(size=(size, size)) / np.sqrt(size) * 0.5
+    a[0, 0], a[1, 1] = 3.0, -2.0  # two outliers far from the bulk (radius about 0.5)
+    a = jnp.asarray(a)
+    lam = floquet.multipliers(lambda x: a @ x, jnp.zeros(size))
+    dense = floquet.sort_eigenvalues(np.linalg.eigvals(np.asarray(a)))
+    assert len(lam) == floquet.N_MULTIPLIERS
+    np.testing.assert_allclose(np.abs(lam[:3]), np.abs(dense[:3]), rtol=1e-4)
 
 
 def test_plausible_cycles_discards_bounces():

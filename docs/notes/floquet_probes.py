@@ -3,8 +3,13 @@
   python docs/notes/floquet_probes.py differences   # hypotheses 1 and 2: central differences
   python docs/notes/floquet_probes.py residual      # hypothesis 3: section residuals
   python docs/notes/floquet_probes.py secant        # hypothesis 3: period-interpolated map
+  python docs/notes/floquet_probes.py full          # session 6: the whole section vector
+  python docs/notes/floquet_probes.py full commensurate    # ... with dt giving whole strides
+  python docs/notes/floquet_probes.py surrogate tactile|reflex   # ... with smooth tangents
+  python docs/notes/floquet_probes.py kicks         # session 6: finite kicks, float64
 """
 
+import functools
 import sys
 
 import jax
@@ -16,11 +21,24 @@ import jax.tree_util as jtu  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sbbw_jax  # noqa: E402
+import sbbw_jax._numerics as nx  # noqa: E402
 from sbbw_jax import body as body_  # noqa: E402
-from sbbw_jax import floquet  # noqa: E402
+from sbbw_jax import contact, floquet, reflex  # noqa: E402
+from sbbw_jax.params import with_config  # noqa: E402
 
 PARAMS = sbbw_jax.load_params("walk")
+if sys.argv[2:3] == ["commensurate"]:  # dt such that a stride is a whole number of steps
+    PARAMS = with_config(PARAMS, dt=1 / (float(PARAMS.pattern.frequency) * round(
+        1 / (float(PARAMS.pattern.frequency) * PARAMS.config.dt))))
 N = floquet.stride_steps(PARAMS)
+
+
+def held_map(state):
+    """The stride map of sessions 1-5: plant vector only, delay lines and anchors held."""
+    def fn(x):
+        s = eqx.tree_at(lambda s: s.plant, state, floquet.plant_from_vector(state.plant, x))
+        return floquet.plant_vector(floquet.advance(PARAMS, s, N).plant)
+    return fn
 
 
 def section(strides):
@@ -51,7 +69,7 @@ def differences():
     for strides in (4, 12, 24):
         s = jtu.tree_map(lambda a: a[strides - 1], section(strides))
         x0 = floquet.plant_vector(s.plant)
-        for label, fn in (("anchors held", lambda x, s=s: floquet.stride_map(PARAMS, s, N)(x)[0]),
+        for label, fn in (("anchors held", held_map(s)),
                           ("anchors moved", moved_anchor_map(s))):
             batched = jax.jit(jax.vmap(fn))
             for h in (1e-3, 1e-4, 1e-5, 1e-6):
@@ -102,5 +120,74 @@ def secant():
         print(f"sigma {sigma:g}: |multipliers| {radii(jac.T, 5)}, misfit {misfit:.3f}")
 
 
+def full(sections=(10, 20, 30)):
+    """Largest multipliers of the whole section vector's map against the held-history map."""
+    states = section(max(sections) + 1)
+    for k in sections:
+        s = jtu.tree_map(lambda a, k=k: a[k], states)
+        z = jax.vmap(floquet.section_vector)(jtu.tree_map(lambda a, k=k: a[k - 5:k + 2], states))
+        x = z[:, :floquet.PLANT_SIZE]
+        full_map = floquet.stride_map(PARAMS, s, N)
+        lam = floquet.multipliers(None, z[5], jax.jit(
+            lambda v, f=full_map, z0=z[5]: jax.jvp(lambda y: f(y)[0], (z0,), (v,))[1]))
+        print(f"section {k}: whole map |multipliers| {np.round(np.abs(lam), 4)}, held map "
+              f"{radii(jax.jacfwd(held_map(s))(x[5]))}; residual of the last 6 strides, "
+              f"plant {np.round(np.linalg.norm(np.diff(x, axis=0), axis=1) / np.linalg.norm(x[1:], axis=1), 4)}"
+              f", whole {np.round(np.linalg.norm(np.diff(z, axis=0), axis=1) / np.linalg.norm(z[1:], axis=1), 4)}")
+
+
+@jax.custom_jvp
+def _hard_step(x, width):
+    return (x > 0).astype(x.dtype)
+
+
+@_hard_step.defjvp
+def _hard_step_jvp(primals, tangents):  # the logistic's slope: a switch's time shift, spread
+    x, width = primals
+    s = jax.nn.sigmoid(x / width)
+    return _hard_step(x, width), s * (1 - s) / width * tangents[0]
+
+
+def surrogate(which):
+    """Whole-map multipliers with hard switches whose tangents are smooth at width eps x scale:
+    the tactile receptor (force scale 1 N) or the presynaptic-inhibition thresholds (0.01 rad)."""
+    def step(x, width, hard):
+        return _hard_step(x, jnp.broadcast_to(jnp.asarray(width, x.dtype), x.shape)) if hard \
+            else nx.step(x, width, hard)
+    if which == "tactile":
+        def tactile(contact_params, smoothing, hard, force):
+            per_foot = force[:, 1].reshape(2, 2).sum(axis=1)
+            return step(per_foot - contact_params.tactile_threshold, smoothing.force, hard)
+        contact.tactile = tactile
+    else:
+        def presynaptic_inhibition(reflex_params, smoothing, hard, theta):
+            return -nx.einsum("lj,mj->lm", step(theta - reflex_params.threshold,
+                                                smoothing.angle, hard), reflex_params.weights)
+        reflex.presynaptic_inhibition = presynaptic_inhibition
+    s = jtu.tree_map(lambda a: a[30], section(31))
+    z0 = floquet.section_vector(s)
+
+    @functools.partial(jax.jit)
+    def jvp(eps, v):
+        p = eqx.tree_at(lambda q: q.smoothing.eps, PARAMS, eps)
+        def fn(z):
+            return floquet.section_vector(floquet.advance(p, floquet.state_from_section(s, z), N))
+        return jax.jvp(fn, (z0,), (v,))[1]
+    for eps in (0.01, 3.0, 10.0, 30.0, 100.0):
+        lam = floquet.multipliers(None, z0, lambda v, e=eps: jvp(jnp.asarray(e), v))
+        print(f"{which} tangents at eps {eps:g}: |multipliers| {np.round(np.abs(lam), 4)}")
+
+
+def kicks():
+    r = floquet.orbit_response(PARAMS, section=30, strides=16, amplitudes=(1e-8, 1e-6, 1e-3, 1e-2))
+    print("unkicked stride-to-stride change:", np.round(r["jitter"], 4))
+    for a, dev, fell in zip(r["amplitudes"], r["deviation"], r["fell"]):
+        med = np.median(dev, axis=0)
+        print(f"kick {a:g}: {fell.sum()}/{fell.size} fell; median deviation by stride "
+              f"{np.array2string(med, precision=2)}; growth a stride "
+              f"{(med[-1] / med[0]) ** (1 / (len(med) - 1)):.3f}")
+
+
 if __name__ == "__main__":
-    {"differences": differences, "residual": residual, "secant": secant}[sys.argv[1]]()
+    {"differences": differences, "residual": residual, "secant": secant, "full": full,
+     "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks}[sys.argv[1]]()
