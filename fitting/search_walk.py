@@ -46,7 +46,7 @@ initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
 version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`; `fitting/reproduce_walk.py` chains stages
-1, 2, 3 and 6 in one command. Each stage writes its best knobs (`NAME.npy`) and its cost
+1, 2, 3 and 6, the start-up searches and the refinements after stage 6 in one command. Each stage writes its best knobs (`NAME.npy`) and its cost
 history (`NAME.history.json`: per generation, wall time, best so far and the generation's best).
 
 Usage:
