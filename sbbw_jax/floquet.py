@@ -305,3 +305,4 @@ def orbit_response(params: ModelParams, section: int = 12, strides: int = 12,
             "fell": np.asarray(status)[1:].reshape(len(amplitudes), directions) != STATUS_OK,
             "jitter": jitter,
             "section_time_s": section * n * params.config.dt}
+

@@ -7,6 +7,7 @@
   python docs/notes/floquet_probes.py full commensurate    # ... with dt giving whole strides
   python docs/notes/floquet_probes.py surrogate tactile|reflex   # ... with smooth tangents
   python docs/notes/floquet_probes.py kicks         # session 6: finite kicks, float64
+  python docs/notes/floquet_probes.py growth        # session 6: power-iteration estimate
 """
 
 import functools
@@ -25,6 +26,7 @@ import sbbw_jax._numerics as nx  # noqa: E402
 from sbbw_jax import body as body_  # noqa: E402
 from sbbw_jax import contact, floquet, reflex  # noqa: E402
 from sbbw_jax.params import with_config  # noqa: E402
+from sbbw_jax.validate import mark_invalid  # noqa: E402
 
 PARAMS = sbbw_jax.load_params("walk")
 if sys.argv[2:3] == ["commensurate"]:  # dt such that a stride is a whole number of steps
@@ -130,10 +132,12 @@ def full(sections=(10, 20, 30)):
         full_map = floquet.stride_map(PARAMS, s, N)
         lam = floquet.multipliers(None, z[5], jax.jit(
             lambda v, f=full_map, z0=z[5]: jax.jvp(lambda y: f(y)[0], (z0,), (v,))[1]))
+        def change(v):  # stride-to-stride residual
+            return np.round(np.linalg.norm(np.diff(v, axis=0), axis=1)
+                            / np.linalg.norm(v[1:], axis=1), 4)
         print(f"section {k}: whole map |multipliers| {np.round(np.abs(lam), 4)}, held map "
               f"{radii(jax.jacfwd(held_map(s))(x[5]))}; residual of the last 6 strides, "
-              f"plant {np.round(np.linalg.norm(np.diff(x, axis=0), axis=1) / np.linalg.norm(x[1:], axis=1), 4)}"
-              f", whole {np.round(np.linalg.norm(np.diff(z, axis=0), axis=1) / np.linalg.norm(z[1:], axis=1), 4)}")
+              f"plant {change(x)}, whole {change(z)}")
 
 
 @jax.custom_jvp
@@ -178,6 +182,49 @@ def surrogate(which):
         print(f"{which} tangents at eps {eps:g}: |multipliers| {np.round(np.abs(lam), 4)}")
 
 
+def tangent_growth(params, n_steps: int, section: int = 12, strides: int = 6, seed: int = 0):
+    """Power-iteration estimate of the largest |multiplier|, traceable (vmap it over sets).
+
+    A random unit tangent of the plant state at section `section` of the walking start (t =
+    section n_steps dt) is carried `strides` strides by `jax.jvp` through the whole stride
+    map; returns the geometric mean of its norm's growth a stride over the last `strides` - 1
+    (the first stride turns it towards the leading direction). Costs `section` strides plus
+    `strides` tangent strides; `n_steps` (static) is `stride_steps(params)`.
+    """
+    start = mark_invalid(params, sbbw_jax.initial_state(params, "walking"))
+    state = floquet.advance(params, start, section * n_steps)
+    z0 = floquet.section_vector(state)
+    v = jax.random.normal(jax.random.PRNGKey(seed), (floquet.PLANT_SIZE,), z0.dtype)
+    v = jnp.zeros_like(z0).at[:floquet.PLANT_SIZE].set(v / jnp.linalg.norm(v))
+
+    def later_sections(z):
+        def body(s, _):
+            s2 = floquet.advance(params, s, n_steps)
+            return s2, floquet.section_vector(s2)
+        return jax.lax.scan(body, floquet.state_from_section(state, z), None,
+                            length=strides)[1]
+
+    norms = jnp.linalg.norm(jax.jvp(later_sections, (z0,), (v,))[1], axis=-1)
+    return (norms[-1] / norms[0]) ** (1.0 / (strides - 1))
+
+
+def growth():
+    """tangent_growth of the F1 variants (one vmapped batch) against F1's Arnoldi radii."""
+    import json
+    from sbbw_jax import sweep
+    sens = sweep.sensitivity_axis()
+    les = sweep.lesion_axis(["no_com_loop", "weak_trunk_loop", "weak_i2", "no_reflex"])
+    batch = jax.tree.map(lambda x, y: jnp.concatenate([x, y]),
+                         sweep.grid_members(PARAMS, [sens]).params,
+                         sweep.grid_members(PARAMS, [les]).params)
+    f1 = json.load(open("experiments/out/F1/result.json"))["variants"]
+    for strides in (4, 6, 8):
+        g = jax.jit(jax.vmap(lambda q, s=strides: tangent_growth(q, N, 12, s)))(batch)
+        print(f"{strides} strides:", ", ".join(
+            f"{r['variant']} {float(x):.3f} (F1 {r['spectral_radius']:.3f})"
+            for r, x in zip(f1, g)))
+
+
 def kicks():
     r = floquet.orbit_response(PARAMS, section=30, strides=16, amplitudes=(1e-8, 1e-6, 1e-3, 1e-2))
     print("unkicked stride-to-stride change:", np.round(r["jitter"], 4))
@@ -190,4 +237,5 @@ def kicks():
 
 if __name__ == "__main__":
     {"differences": differences, "residual": residual, "secant": secant, "full": full,
-     "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks}[sys.argv[1]]()
+     "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks,
+     "growth": growth}[sys.argv[1]]()
