@@ -4,12 +4,13 @@ For each probe (a parameter path and a list of values), every value is one membe
 vmapped batch (`sbbw_jax.sweep.grid_members`), rolled out for `--seconds` in hard mode from the
 walking start, and summarised with `gait_metrics` (+ `analysis.plausible_cycles`): did it fall,
 speed, stance, heel-first fraction, peak vertical GRF, max trunk pitch, swing knee flexion,
-peak torques, time a knee presses on its stop. The table goes to stdout and `OUT/probes.json`; the notebook
-(docs/notes/) records what each probe showed.
+peak torques, time a knee presses on its stop, how it fell. The table goes to stdout and
+`OUT/probes.json`; the notebook (docs/notes/) records what each probe showed. With `--slow` the
+probes act on the set's slow variant (f_PG 0.8, eta_PG 0.9: issue 3 point 3).
 
 Usage:
   python fitting/probe_channels.py [--params walk] [--seconds 10] [--out fitting/out/probes]
-                                   [--only heel_pad,trunk_gain] [--smooth]
+                                   [--only heel_pad,trunk_gain] [--smooth] [--slow]
 """
 
 import argparse
@@ -17,13 +18,15 @@ import json
 import pathlib
 import sys
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
 from sbbw_jax import analysis, sweep
 from sbbw_jax.constants import BFS, GC, IP, TA, VA
-from sbbw_jax.metrics import gait_metrics
+from sbbw_jax.metrics import gait_metrics, trajectory_to_numpy
 
 # name -> (target path, values, mode)
 PROBES = {
@@ -42,7 +45,10 @@ PROBES = {
     "smoothing_eps": ("smoothing.eps", [0.03, 0.1, 0.3, 1.0, 3.0], "set"),  # with --smooth
     "tonic_BFS": (f"motor.tonic[{BFS}]", [0.0, 0.02, 0.05, 0.1, 0.2], "set"),
     "tonic_GC": (f"motor.tonic[{GC}]", [0.0, 0.02, 0.05, 0.1, 0.2], "set"),
+    "x_com_ref": ("cerebellum.reference[0]", [1.0, 0.85, 0.7, 0.5, 1.2], "scale"),
+    "hip_speed": ("initial.planted_hip_speed", [1.0, 0.85, 0.7, 0.55, 0.4], "scale"),
 }
+SLOW = (0.8, 0.9)  # f_PG [Hz], eta_PG of `--slow` (issue 3 point 3)
 
 
 def _swing_knee(metrics):
@@ -55,7 +61,7 @@ def knee_on_stop(traj) -> float:
     return float(np.mean(np.abs(traj.limit_torque[:n, :, 1]) > 1.0)) if n else float("nan")
 
 
-def row(value, metrics, traj):
+def row(value, metrics, traj, params):
     """The columns of one member."""
     torque = metrics["peak_joint_torque_nm"]
     return {
@@ -68,6 +74,7 @@ def row(value, metrics, traj):
         "swing_knee_deg": _swing_knee(metrics),
         "torque_nm": [torque[j] for j in ("ankle", "knee", "hip")],
         "knee_on_stop": knee_on_stop(traj),
+        "failure": analysis.failure_mode(trajectory_to_numpy(traj), params),
     }
 
 
@@ -92,7 +99,7 @@ def probe(params, name, seconds):
     for i, value in enumerate(values):
         one = jax.tree_util.tree_map(lambda x, i=i: np.asarray(x[i]), traj)
         p_i = jax.tree_util.tree_map(lambda x, i=i: x[i], members.params)
-        rows.append(row(value, analysis.plausible_cycles(gait_metrics(one, p_i), p_i), one))
+        rows.append(row(value, analysis.plausible_cycles(gait_metrics(one, p_i), p_i), one, p_i))
     return rows
 
 
@@ -103,17 +110,22 @@ def main(argv=None):
     parser.add_argument("--out", default="fitting/out/probes")
     parser.add_argument("--only", help="comma-separated probe names (default: all)")
     parser.add_argument("--smooth", action="store_true", help="smooth thresholds (hard=False)")
+    parser.add_argument("--slow", action="store_true",
+                        help="probe the set's f_PG 0.8, eta_PG 0.9 variant (point 3)")
     args = parser.parse_args(argv)
     params = sbbw_jax.load_params(args.params)
     if args.smooth:
         params = sbbw_jax.with_config(params, hard=False)
+    if args.slow:
+        params = eqx.tree_at(lambda p: (p.pattern.frequency, p.pattern.intensity), params,
+                             tuple(jnp.asarray(v) for v in SLOW))
     names = args.only.split(",") if args.only else list(PROBES)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     columns = ["value", "fell", "fall_time_s", "speed_mps", "stance", "double_support",
                "heel_first", "peak_grf_bw", "max_pitch_deg", "swing_knee_deg", "torque_nm",
-               "knee_on_stop"]
+               "knee_on_stop", "failure"]
     for name in names:
         results[name] = probe(params, name, args.seconds)
         print(f"\n{name} ({PROBES[name][0]}, {PROBES[name][2]})")

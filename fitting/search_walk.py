@@ -37,6 +37,10 @@ byte; `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and le
 `--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
 past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
 weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
+`--slow-weight W` (session 6, point 3) adds W x `slow_term`: the fraction of `VARIANT_SECONDS`
+the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in the same vmapped
+batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
+sigma 0.03 and W 10 (then the flag `--slow`).
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
@@ -176,18 +180,25 @@ def params_at(u):
 
 LESIONED = ("no_com_loop", "weak_trunk_loop")  # issue 3 point 9: these must trip or fall
 SLOW = {"pattern.frequency": 0.8, "pattern.intensity": 0.9}  # issue 3 point 3: must walk
-VARIANT_SECONDS, VARIANT_WEIGHT = 10.0, 10.0
+VARIANT_SECONDS = 10.0  # s: the horizon of every variant's rollout
+VARIANT_WEIGHT = 10.0  # `--lesions`' weight on each lesioned variant's survival fraction
 
 
-def _outcome(p, members):
-    """(distance [m] walked before the fall, fraction of the time up) over `VARIANT_SECONDS`
-    of each member (a variant of `p`) from `p`'s start, one vmapped batch."""
-    state = sbbw_jax.initial_state(p)
-    traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
+def distance_and_up(traj):
+    """(distance [m] walked before the fall, fraction of the samples up) of each rollout of the
+    batch `traj` (leading axis: the rollouts), each (n,)."""
     alive = traj.status == 0
     last = jnp.maximum(jnp.sum(alive, axis=1) - 1, 0)
     x = traj.com[:, :, 0]
     return jnp.take_along_axis(x, last[:, None], axis=1)[:, 0] - x[:, 0], jnp.mean(alive, axis=1)
+
+
+def _outcome(p, members):
+    """`distance_and_up` over `VARIANT_SECONDS` of each member (a variant of `p`) from `p`'s
+    start, one vmapped batch."""
+    state = sbbw_jax.initial_state(p)
+    traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
+    return distance_and_up(traj)
 
 
 def lesion_outcome(p):
@@ -198,6 +209,22 @@ def lesion_outcome(p):
 def lesion_survival(p):
     """Fraction of `VARIANT_SECONDS` each `LESIONED` variant of `p` stays up, (2,)."""
     return lesion_outcome(p)[1]
+
+
+def slow_outcome(p):
+    """`_outcome` of the `SLOW` (f_PG 0.8, eta_PG 0.9) variant of `p`: (distance [m], fraction
+    of `VARIANT_SECONDS` up), scalars."""
+    axes = [sweep.param_axis(path, [value]) for path, value in SLOW.items()]
+    distance, up = _outcome(p, sweep.grid_members(p, axes))
+    return distance[0], up[0]
+
+
+def slow_term(up):
+    """`--slow-weight`'s term: the fraction of `VARIANT_SECONDS` the slow variant is down
+    (1 - `up`, its survival fraction): 0 when it walks throughout, near 1 when it falls at
+    once. Survival, not distance: point 3 asks that the slow variant walk (and reports its
+    speed, paper 0.72 m/s), and a distance would pay the slow gait for walking fast."""
+    return 1.0 - up
 
 
 def nominal_distance(traj, seconds=VARIANT_SECONDS):
@@ -229,50 +256,50 @@ def pitch_term(traj):
 
 
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
-                  pitch_weight=0.0):
+                  pitch_weight=0.0, slow_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
-    `pitch_term`, and each `LESIONED` variant's distance and fall time in `VARIANT_SECONDS`
-    (None: up to the end), as printed rows."""
+    `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
+    in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
     rows = []
     for path in paths:
         p = params_at(jnp.asarray(load_knobs(path)))
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         nominal = float(nominal_distance(traj))
         distance, up = (np.asarray(x) for x in lesion_outcome(p))
+        slow_m, slow_up = (float(x) for x in slow_outcome(p))
         base = float(cost(traj, p, None))
         term = float(lesion_term(distance, nominal))
         pitch = float(pitch_term(traj))
+        slow = float(slow_term(slow_up))
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
                      "pitch_term": pitch,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
-                     "total": base + lesion_weight * term + pitch_weight * pitch,
+                     "slow_term": slow,
+                     "total": base + lesion_weight * term + pitch_weight * pitch
+                     + slow_weight * slow,
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
                      **{f"{name}_fall_s": None if u == 1 else float(u) * VARIANT_SECONDS
-                        for name, u in zip(LESIONED, up)}})
+                        for name, u in zip(LESIONED, up)},
+                     "slow_m": slow_m,
+                     "slow_fall_s": None if slow_up == 1 else slow_up * VARIANT_SECONDS})
         print(rows[-1], flush=True)
     return rows
 
 
-def slow_survival(p):
-    """Fraction of `VARIANT_SECONDS` the `SLOW` (f_PG 0.8, eta_PG 0.9) variant stays up, (1,)."""
-    axes = [sweep.param_axis(path, [value]) for path, value in SLOW.items()]
-    return _outcome(p, sweep.grid_members(p, axes))[1]
-
-
-def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weight=0.0,
-              pitch_weight=0.0):
+def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
+              slow_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
-    fraction of each lesioned variant (a gait its long loops do not carry is penalized); with
-    `slow`, plus `VARIANT_WEIGHT` x the fraction of time the slow variant is down. With
+    fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
     scaled by 1 + `robust`: a gait that only walks on one rounding of its rollout (the search
     is chaotic; a vmapped batch and a single rollout differ in their last bits) is not kept.
     With `lesion_weight` W > 0, plus W x `lesion_term`: the lesioned variants' distance walked
     in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch). With
     `pitch_weight` W > 0, plus W x `pitch_term` of the nominal rollout (max trunk pitch past
-    9 deg)."""
+    9 deg). With `slow_weight` W > 0, plus W x `slow_term`: the fraction of `VARIANT_SECONDS`
+    the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -291,20 +318,20 @@ def evaluator(seconds, cost, lesions=False, slow=False, robust=0.0, lesion_weigh
             total = jnp.maximum(total, rollout_cost(nudged)[0])
         if lesions:
             total = total + VARIANT_WEIGHT * jnp.sum(lesion_survival(p))
-        if slow:
-            total = total + VARIANT_WEIGHT * jnp.sum(1.0 - slow_survival(p))
+        if slow_weight:
+            total = total + slow_weight * slow_term(slow_outcome(p)[1])
         return total
     return jax.jit(jax.vmap(one))
 
 
-def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, slow=False,
-           n_free=None, robust=0.0, lesion_weight=0.0, pitch_weight=0.0):
+def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
+           robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
-    return cma_stage.run(evaluator(seconds, cost, lesions, slow, robust, lesion_weight,
-                                   pitch_weight),
+    return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
+                                   slow_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          n_free=n_free, start_competes=False, save_mean=True)
 
@@ -363,17 +390,19 @@ def main(argv=None):
     parser.add_argument("--pitch-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(max |trunk pitch| - 9 deg) [rad] of "
                              "the nominal rollout")
-    parser.add_argument("--slow", action="store_true",
-                        help="refinement also penalizes a slow (f 0.8, eta 0.9) variant's falls")
+    parser.add_argument("--slow-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x the fraction of 10 s the slow (f_PG 0.8, "
+                             "eta_PG 0.9) variant is down")
     parser.add_argument("--start-from", metavar="SET",
                         help="with --export: keep SET's standing schedule and initiation pulse")
     parser.add_argument("--lesion-report", nargs="+", metavar="KNOBS.npy",
-                        help="only print each record's --cost over --seconds, lesion term and "
-                             "lesioned distances / fall times")
+                        help="only print each record's --cost over --seconds, lesion, pitch and "
+                             "slow terms, the lesioned and slow variants' distances / fall "
+                             "times")
     args = parser.parse_args(argv)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
-                      args.lesion_weight, args.pitch_weight)
+                      args.lesion_weight, args.pitch_weight, args.slow_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -383,8 +412,9 @@ def main(argv=None):
     if args.refine:
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
-                       lesions=args.lesions, slow=args.slow, robust=args.robust,
-                       lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight)
+                       lesions=args.lesions, robust=args.robust,
+                       lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
+                       slow_weight=args.slow_weight)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])

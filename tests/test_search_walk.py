@@ -114,3 +114,38 @@ def test_emg_shortfall_aligns_the_human_cycle_at_the_runs_own_touch_downs():
     assert float(fit_walk.emg_shortfall(trajectory(0.0), params)) < 0.02
     late = float(fit_walk.emg_shortfall(trajectory(0.2), params))
     assert late > 0.5
+
+
+def test_distance_and_up_stop_at_each_rollouts_fall():
+    """The variants' outcome: distance up to the last sample before the fall, fraction up."""
+    class Traj:  # two rollouts, COM at 1 m/s sampled every 0.5 s over 10 s; the second falls
+        t = np.arange(20) * 0.5
+        com = np.stack([np.stack([t, np.zeros_like(t)], axis=1)] * 2)
+        status = np.stack([np.zeros(20, int), np.where(np.arange(20) >= 8, 1, 0)])
+    distance, up = (np.asarray(x) for x in search_walk.distance_and_up(Traj))
+    np.testing.assert_allclose(distance, [9.5, 3.5])
+    np.testing.assert_allclose(up, [1.0, 0.4])
+
+
+def test_slow_weight_adds_w_times_the_fraction_the_slow_variant_is_down(monkeypatch):
+    """`--slow-weight W`: the cost + W x (1 - the slow variant's survival fraction)."""
+    monkeypatch.setattr(search_walk.sbbw_jax, "simulate",
+                        lambda p, state, seconds: jax.numpy.zeros(()))  # no rollout
+    monkeypatch.setattr(search_walk, "slow_outcome",
+                        lambda p: (jax.numpy.asarray(2.0), jax.numpy.asarray(0.25)))
+    cost = lambda traj, p, targets: jax.numpy.asarray(-3.0)  # noqa: E731
+    u = search_walk.load_knobs(STAGE6)[None]
+    plain = float(search_walk.evaluator(30.0, cost)(u)[0])
+    slow = float(search_walk.evaluator(30.0, cost, slow_weight=2.0)(u)[0])
+    assert plain == -3.0
+    assert np.isclose(slow, -3.0 + 2.0 * 0.75)
+    assert float(search_walk.slow_term(1.0)) == 0.0
+
+
+def test_slow_weight_option_reaches_the_search(monkeypatch, tmp_path):
+    """`--slow-weight` is passed to the refinement (`--slow` was stage 7's W 10)."""
+    seen = {}
+    monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
+    monkeypatch.setattr(search_walk, "export", lambda *a: None)
+    search_walk.main(["--refine", str(STAGE6), "--slow-weight", "2.5", "--out", str(tmp_path)])
+    assert seen["slow_weight"] == 2.5
