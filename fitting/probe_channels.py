@@ -2,11 +2,12 @@
 
 For each probe (a parameter path and a list of values), every value is one member of a single
 vmapped batch (`sbbw_jax.sweep.grid_members`), rolled out for `--seconds` in hard mode from the
-walking start, and summarised with `gait_metrics` (+ `analysis.plausible_cycles`): did it fall,
-speed, stance, heel-first fraction, peak vertical GRF, max trunk pitch, swing knee flexion,
-peak torques, time a knee presses on its stop, how it fell. The table goes to stdout and
-`OUT/probes.json`; the notebook (docs/notes/) records what each probe showed. With `--slow` the
-probes act on the set's slow variant (f_PG 0.8, eta_PG 0.9: issue 3 point 3).
+walking start (a probe of `initial.*`: each member from its own), and summarised with
+`gait_metrics` (+ `analysis.plausible_cycles`): did it fall, speed, stance, heel-first
+fraction, peak vertical GRF, max trunk pitch, swing knee flexion, peak torques, time a knee
+presses on its stop, how it fell. The table goes to stdout and `OUT/probes.json`; the notebook
+(docs/notes/) records what each probe showed. With `--slow` the probes act on the set's slow
+variant (f_PG 0.8, eta_PG 0.9: issue 3 point 3).
 
 Usage:
   python fitting/probe_channels.py [--params walk] [--seconds 10] [--out fitting/out/probes]
@@ -94,7 +95,11 @@ def probe(params, name, seconds):
     axis = sweep.param_axis(target, values, scale=mode == "scale", name=name)
     members = sweep.grid_members(params, [axis])
     state = sbbw_jax.initial_state(params)
-    traj = jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, state, seconds)))(members.params)
+    own_start = target.startswith("initial.")  # a probe of the start: each member its own
+
+    def rollout(p):
+        return sbbw_jax.simulate(p, sbbw_jax.initial_state(p) if own_start else state, seconds)
+    traj = jax.jit(jax.vmap(rollout))(members.params)
     rows = []
     for i, value in enumerate(values):
         one = jax.tree_util.tree_map(lambda x, i=i: np.asarray(x[i]), traj)
