@@ -1,0 +1,64 @@
+"""The segment between two knob records: does the nominal gait walk, and does its slow variant?
+
+Points u(a) = (1 - a) A + a B of `search_walk`'s unit cube for `--steps` values of a in [0, 1];
+each point's nominal rollout and its slow variant (f_PG 0.8, eta_PG 0.9, issue 3 point 3), both
+over `--seconds` from the point's own walking start, in one vmapped batch. Prints per point: the
+nominal's fall time, speed and max trunk pitch, the slow variant's fall time, speed and failure.
+
+Usage: python fitting/probe_slow_line.py A.npy B.npy [--steps 11] [--seconds 30]
+"""
+
+import argparse
+import pathlib
+import sys
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import sbbw_jax
+from sbbw_jax import analysis
+from sbbw_jax.metrics import gait_metrics, trajectory_to_numpy
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import search_walk  # noqa: E402
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("a")
+    parser.add_argument("b")
+    parser.add_argument("--steps", type=int, default=11)
+    parser.add_argument("--seconds", type=float, default=30.0)
+    args = parser.parse_args(argv)
+    ua, ub = search_walk.load_knobs(args.a), search_walk.load_knobs(args.b)
+    alphas = np.linspace(0.0, 1.0, args.steps)
+    points = jnp.asarray([(1 - a) * ua + a * ub for a in alphas])
+
+    def both(u):
+        p = search_walk.params_at(u)
+        slow = eqx.tree_at(lambda q: (q.pattern.frequency, q.pattern.intensity), p,
+                           tuple(jnp.asarray(v, p.pattern.frequency.dtype)
+                                 for v in search_walk.SLOW.values()))
+        state = sbbw_jax.initial_state(p)
+        return (sbbw_jax.simulate(p, state, args.seconds),
+                sbbw_jax.simulate(slow, state, args.seconds), p, slow)
+
+    nominal, slow, p, ps = jax.jit(jax.vmap(both))(points)
+    for i, a in enumerate(alphas):
+        out = []
+        for traj, params in ((nominal, p), (slow, ps)):
+            one = jax.tree_util.tree_map(lambda x, i=i: np.asarray(x[i]), traj)
+            p_i = jax.tree_util.tree_map(lambda x, i=i: x[i], params)
+            m = analysis.plausible_cycles(gait_metrics(one, p_i), p_i)
+            out.append((m, analysis.failure_mode(trajectory_to_numpy(one), p_i)))
+        (mn, _), (ms, fs) = out
+        print(f"a {a:.2f} | nominal {'fell at %.2f s' % mn['fall_time_s'] if mn['fell'] else 'ok'}"
+              f", {analysis.fmt(mn['speed_mps'])} m/s, pitch {mn['max_abs_trunk_pitch_deg']:.2f}"
+              f" | slow {'fell at %.2f s' % ms['fall_time_s'] if ms['fell'] else 'ok'}, "
+              f"{analysis.fmt(ms['speed_mps'])} m/s, {fs}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
