@@ -33,19 +33,21 @@ the same vmapped batch. `--export ... --start-from SET` keeps SET's standing sch
 initiation pulse: records/2026-12-12-trunk-w50.npy exported `--start-from
 fitting/records/2026-12-12-lesion2-init-notshipped.json` (the pulse searched for
 records/...-lesion-30s-w5.npy; that set itself was not shipped) equals walk.json byte for
-byte; `--lesion-report KNOBS.npy ...` prints a record's cost, lesion term and lesion fall times.
+byte; `--lesion-report KNOBS.npy ...` prints a record's cost, its lesion, pitch and slow terms
+and the lesioned and slow variants' fall times.
 `--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
 past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
 weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
-`--slow-weight W` (session 6, point 3) adds W x `slow_term`: the fraction of `VARIANT_SECONDS`
-the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in the same vmapped
-batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
-sigma 0.03 and W 10 (then the flag `--slow`).
 From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: the commands
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
 initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4); its
 `--pitch-weight 50` refinement (the command above) is the shipped set (session 5).
+`--slow-weight W` (session 6, point 3) adds W x `slow_term`: the fraction of `VARIANT_SECONDS`
+the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in the same vmapped
+batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
+sigma 0.03 and W 10 (then the flag `--slow`); session 6's refinements of the shipped knobs with
+it (W 5 and 10) were not kept either (notebook).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -68,6 +70,9 @@ Usage:
   python fitting/search_walk.py --refine fitting/records/2026-12-12-lesion-30s-w5.npy \
       --cost humanlike --seconds 30 --stage3 25 --sigma3 0.02 --seed3 20 --robust 0.002 \
       --lesion-weight 5 --pitch-weight 50 --out fitting/out/trunk50
+  python fitting/search_walk.py --refine fitting/records/2026-12-12-trunk-w50.npy \
+      --cost humanlike --seconds 30 --stage3 40 --sigma3 0.02 --seed3 40 --robust 0.002 \
+      --lesion-weight 5 --pitch-weight 50 --slow-weight 5 --out fitting/out/slow-w5  # session 6
   python fitting/search_walk.py --export KNOBS.npy [--start-from walk] --out DIR  # walk.json
 """
 
