@@ -1,11 +1,15 @@
-"""The segment between two knob records: does the nominal gait walk, and does its slow variant?
+"""The segment between two knob records: does the nominal gait walk, its slow variant, its lesions?
 
 Points u(a) = (1 - a) A + a B of `search_walk`'s unit cube for `--steps` values of a in [0, 1];
 each point's nominal rollout and its slow variant (f_PG 0.8, eta_PG 0.9, issue 3 point 3), both
-over `--seconds` from the point's own walking start, in one vmapped batch. Prints per point: the
-nominal's fall time, speed and max trunk pitch, the slow variant's fall time, speed and failure.
+over `--seconds` from the point's own walking start, and its `search_walk.LESIONED` variants
+over `search_walk.VARIANT_SECONDS` (as `--lesion-weight` sees them), in one vmapped batch. Prints
+per point: the nominal's fall time, speed and max trunk pitch, the slow variant's fall time,
+speed and failure, each lesioned variant's fall time.
 
 Usage: python fitting/probe_slow_line.py A.npy B.npy [--steps 11] [--seconds 30]
+
+The lesions' columns were added after the first line (shipped -> stage 7) was run.
 """
 
 import argparse
@@ -23,6 +27,11 @@ from sbbw_jax.metrics import gait_metrics, trajectory_to_numpy
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import search_walk  # noqa: E402
+
+
+def _fall(up):
+    """A variant's fall time from its fraction of `VARIANT_SECONDS` up ('-': no fall)."""
+    return "-" if up == 1 else f"{up * search_walk.VARIANT_SECONDS:.2f} s"
 
 
 def main(argv=None):
@@ -43,9 +52,10 @@ def main(argv=None):
                                  for v in search_walk.SLOW.values()))
         state = sbbw_jax.initial_state(p)
         return (sbbw_jax.simulate(p, state, args.seconds),
-                sbbw_jax.simulate(slow, state, args.seconds), p, slow)
+                sbbw_jax.simulate(slow, state, args.seconds), p, slow,
+                search_walk.lesion_survival(p))
 
-    nominal, slow, p, ps = jax.jit(jax.vmap(both))(points)
+    nominal, slow, p, ps, lesion_up = jax.jit(jax.vmap(both))(points)
     for i, a in enumerate(alphas):
         out = []
         for traj, params in ((nominal, p), (slow, ps)):
@@ -57,7 +67,10 @@ def main(argv=None):
         print(f"a {a:.2f} | nominal {'fell at %.2f s' % mn['fall_time_s'] if mn['fell'] else 'ok'}"
               f", {analysis.fmt(mn['speed_mps'])} m/s, pitch {mn['max_abs_trunk_pitch_deg']:.2f}"
               f" | slow {'fell at %.2f s' % ms['fall_time_s'] if ms['fell'] else 'ok'}, "
-              f"{analysis.fmt(ms['speed_mps'])} m/s, {fs}", flush=True)
+              f"{analysis.fmt(ms['speed_mps'])} m/s, {fs} | lesions fall at "
+              + ", ".join(f"{name} {_fall(u)}"
+                          for name, u in zip(search_walk.LESIONED, np.asarray(lesion_up[i]))),
+              flush=True)
 
 
 if __name__ == "__main__":
