@@ -5,7 +5,7 @@ One vmapped rollout of `sweep.lesion_axis()` (nominal + 4 lesions) with full tra
 failure mode of each is classified by `analysis.failure_mode` (fall direction, trip = COM ahead
 of both feet, toe scuff = a swing-foot toe strike in the last 0.3 s).
 
-Usage: python experiments/p13_lesions.py [--seconds 8] [--params FILE_OR_NAME] [--quick]
+Usage: python experiments/p13_lesions.py [--seconds 10] [--params FILE_OR_NAME] [--quick]
 """
 
 
@@ -16,7 +16,7 @@ PAPER = {"no_com_loop": "forward trip", "weak_trunk_loop": "forward trip",
 
 
 def main(argv=None):
-    run = report.experiment_args(__doc__, "P13", seconds=8.0, argv=argv)
+    run = report.experiment_args(__doc__, "P13", seconds=10.0, argv=argv)  # issue 3 point 9: 10 s
     p = run.params
     axis = sweep.lesion_axis()
     members = sweep.grid_members(p, [axis])

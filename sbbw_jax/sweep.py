@@ -281,10 +281,12 @@ def grid_rows(axes: Sequence[Axis]) -> list[dict]:
 def grid_members(params: ModelParams, axes: Sequence[Axis]) -> Member:
     """The batch of `Member`s (leading axis `grid_size(axes)`, C order) built with vmap."""
     check_targets(params, axes)
-    idx = np.indices([len(a) for a in axes]).reshape(len(axes), -1)
     dtype = params.pattern.frequency.dtype
-    rows = [jnp.asarray(a.values[i], dtype) for a, i in zip(axes, idx, strict=True)]
     base = Member(params, jnp.zeros((), dtype), jnp.zeros((), dtype))
+    if not axes:
+        return jtu.tree_map(lambda x: x[None], base)
+    idx = np.indices([len(a) for a in axes]).reshape(len(axes), -1)
+    rows = [jnp.asarray(a.values[i], dtype) for a, i in zip(axes, idx, strict=True)]
 
     def build(*axis_rows):
         member = base
@@ -292,8 +294,6 @@ def grid_members(params: ModelParams, axes: Sequence[Axis]) -> Member:
             member = _apply(member, axis, row)
         return member
 
-    if not axes:
-        return jtu.tree_map(lambda x: x[None], base)
     return jax.vmap(build)(*rows)
 
 

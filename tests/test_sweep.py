@@ -52,6 +52,12 @@ def test_grid_members_set_and_scale_the_named_leaves(params):
                                                                         (8, 1)))
 
 
+def test_grid_members_without_axes_is_the_base_alone(params):
+    members = sweep.grid_members(params, [])
+    assert members.push_newtons.shape == (1,)
+    np.testing.assert_array_equal(members.params.cerebellum.gk, params.cerebellum.gk[None])
+
+
 def test_lesions_and_sensitivity_match_the_paper(params):
     members = sweep.grid_members(params, [sweep.lesion_axis()])
     p = members.params
