@@ -3,8 +3,10 @@
 CMA-ES stages in a unit cube of knobs (log scale for the loop gains), population 24, hard
 mode, each generation one vmapped batch. Stages 1-6 searched the first 32 knobs
 (`ORIGINAL_KNOBS`); four knee-flexor knobs were appended later (tonic BFS and GC, the LOA
-pulse's VA and BFS entries, all starting at 0), and `load_knobs` pads a 32-knob record with
-their start values, so an old record exports the same set:
+pulse's VA and BFS entries, all starting at 0), then three of the optional FOW swing synergy
+(GM's entry from 0, its centre 0.96 and width 0.2: docs/notes/2026-12-12-emg.md), and
+`load_knobs` pads a shorter record with their start values, so an old record exports the same
+set:
 
 1. 5 s horizon, `fit_walk.stepping` cost, seed 0, sigma 0.15, from the stage-0 start
    (`fit_walk.starting_params`: W_PG rescaled to physiological torques, planted start);
@@ -127,6 +129,12 @@ def knobs():
              for name, i in (("BFS", BFS), ("GC", GC))]
     rows += [(f"W_{m}_{LOA}", 0.0, 0.4, 0.0, _knob(lambda p: p.pattern.synergy, (m, LOA)))
              for m in (VA, BFS)]
+    # FOW swing-synergy knobs (docs/notes/2026-12-12-emg.md): the optional fifth pulse of
+    # `params.ExtensionParams` (off as printed), GM's entry (terminal-swing hip extension),
+    # its centre and width, appended at the printed values (weight 0: the printed model).
+    rows += [("swing_GM", 0.0, 0.4, 0.0, _knob(lambda p: p.extensions.swing_synergy, GM)),
+             ("swing_phase", 0.76, 1.16, 0.96, _knob(lambda p: p.extensions.swing_phase)),
+             ("swing_width", 0.06, 0.34, 0.2, _knob(lambda p: p.extensions.swing_width))]
     return rows
 
 
@@ -318,6 +326,10 @@ START_FIELDS = (lambda p: p.standing, lambda p: p.pattern.initiation_amplitude,
                 lambda p: p.pattern.initiation_leg)  # not knobs: the standing-start searches'
 
 
+SWING_TRAINABLES = [fit.Trainable(f"extensions.{name}")  # listed in changes.txt where moved
+                    for name in ("swing_synergy", "swing_phase", "swing_width")]
+
+
 def export(u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`; with
     `start_from` (a set name or file), its standing schedule and initiation pulse
@@ -329,7 +341,8 @@ def export(u, out: pathlib.Path, start_from=None):
         for field in START_FIELDS:
             params = eqx.tree_at(field, params, field(base))
     sbbw_jax.save_params(params, out / "walk.json")
-    changes = fit.changes_between(sbbw_jax.paper_params(), params, fit_walk.trainables(START))
+    changes = fit.changes_between(sbbw_jax.paper_params(), params,
+                                  fit_walk.trainables(START) + SWING_TRAINABLES)
     (out / "changes.txt").write_text(
         "Values moved from paper_params() by fitting/search_walk.py (stage 0 rescaling of\n"
         "W_PG, tonic drive, then the CMA-ES stages of its docstring); config:\n"

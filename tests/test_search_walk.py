@@ -114,3 +114,22 @@ def test_emg_shortfall_aligns_the_human_cycle_at_the_runs_own_touch_downs():
     assert float(fit_walk.emg_shortfall(trajectory(0.0), params)) < 0.02
     late = float(fit_walk.emg_shortfall(trajectory(0.2), params))
     assert late > 0.5
+
+
+def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
+    """The FOW swing-synergy knobs (appended last) pad a 36-knob record with the printed
+    extension values exactly: weights 0, centre 0.96, width 0.2 (`paper_params()`'s)."""
+    record = ROOT / "fitting" / "records" / "2026-12-12-trunk-w50.npy"
+    assert np.load(record).shape == (36,)
+    names = [k[0] for k in search_walk.KNOBS]
+    assert names[36:] == ["swing_GM", "swing_phase", "swing_width"]
+    ext = search_walk.params_at(search_walk.load_knobs(record)).extensions
+    printed = search_walk.sbbw_jax.paper_params().extensions
+    for field in ("swing_synergy", "swing_phase", "swing_width"):
+        np.testing.assert_array_equal(np.asarray(getattr(ext, field)),
+                                      np.asarray(getattr(printed, field)))
+    # a point that moves the GM knob moves GM's entry only
+    u = search_walk.load_knobs(record)
+    u[names.index("swing_GM")] = 0.25
+    w = np.asarray(search_walk.params_at(u).extensions.swing_synergy)
+    np.testing.assert_allclose(w, np.eye(9)[search_walk.GM] * 0.1, rtol=1e-6)
