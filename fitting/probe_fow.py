@@ -39,11 +39,13 @@ def with_swing(params, spec: dict):
                        (w, jnp.asarray(phase, w.dtype), jnp.asarray(width, w.dtype)))
 
 
-def p7_correlations(tr: dict, m: dict) -> dict | None:
-    """P7's per-muscle r (right leg) and the cycle-averaged curves, or None without cycles."""
+def p7_correlations(tr: dict, m: dict, positive: bool = False) -> dict | None:
+    """P7's per-muscle r (right leg) and the cycle-averaged curves, or None without cycles;
+    `positive`: of the activations' positive part (a diagnostic, not P7's measure)."""
     n = analysis.valid_length(tr)
-    avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"] or [],
-                                 n_points=100)
+    act = tr["activation"][:n, 0]
+    act = np.maximum(act, 0.0) if positive else act
+    avg = analysis.cycle_average(tr["t"][:n], act, m["cycle_times_s"] or [], n_points=100)
     if avg is None:
         return None
     human = costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)
@@ -56,7 +58,7 @@ def p7_correlations(tr: dict, m: dict) -> dict | None:
     return {"r": r, "model": model, "human": human}
 
 
-def probe(params, specs: list[dict], seconds: float) -> list[dict]:
+def probe(params, specs: list[dict], seconds: float, positive: bool = False) -> list[dict]:
     members = [with_swing(params, s) for s in specs]
     batch = jax.tree.map(lambda *x: jnp.stack(x), *members)
     run = jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)))
@@ -68,7 +70,7 @@ def probe(params, specs: list[dict], seconds: float) -> list[dict]:
         n = analysis.valid_length(tr)
         rows.append({"spec": spec, "fell_s": None if n == len(tr["t"]) else float(tr["t"][n]),
                      "speed": tr_m.get("speed_mps"), "stance": tr_m.get("stance_fraction"),
-                     "cycles": tr_m.get("cycles_analyzed"), "p7": p7_correlations(tr, tr_m)})
+                     "cycles": tr_m.get("cycles_analyzed"), "p7": p7_correlations(tr, tr_m, positive)})
     return rows
 
 
@@ -87,10 +89,12 @@ def main(argv=None):
     parser.add_argument("--member", action="append", default=[],
                         help="e.g. GM=0.1,phase=0.96,width=0.2 (empty string: the set as is)")
     parser.add_argument("--profiles", action="store_true")
+    parser.add_argument("--positive", action="store_true",
+                        help="r of the activations' positive part (diagnostic, not P7's)")
     args = parser.parse_args(argv)
     params = sbbw_jax.load_params(args.params)
     specs = [_spec(s) for s in args.member] or [{}]
-    rows = probe(params, specs, args.seconds)
+    rows = probe(params, specs, args.seconds, args.positive)
     for row in rows:
         r = row["p7"]["r"] if row["p7"] else {}
         print(row["spec"], "fell", row["fell_s"], "speed", analysis.fmt(row["speed"]),
