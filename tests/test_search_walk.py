@@ -128,6 +128,13 @@ def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
     for field in ("swing_synergy", "swing_phase", "swing_width"):
         np.testing.assert_array_equal(np.asarray(getattr(ext, field)),
                                       np.asarray(getattr(printed, field)))
+    # the same in float32 (the package's default dtype, what `--export` writes: a knob range
+    # whose float32 midpoint is not the start value changes walk.json's last bits)
+    lo, hi = (search_walk._scaled(b).astype(np.float32) for b in (search_walk.LOWER,
+                                                                   search_walk.UPPER))
+    u32 = search_walk.load_knobs(record).astype(np.float32)
+    v = lo + np.clip(u32, np.float32(0), np.float32(1)) * (hi - lo)
+    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2]))
     # a point that moves the GM knob moves GM's entry only
     u = search_walk.load_knobs(record)
     u[names.index("swing_GM")] = 0.25
