@@ -149,3 +149,29 @@ def test_slow_weight_option_reaches_the_search(monkeypatch, tmp_path):
     monkeypatch.setattr(search_walk, "export", lambda *a: None)
     search_walk.main(["--refine", str(STAGE6), "--slow-weight", "2.5", "--out", str(tmp_path)])
     assert seen["slow_weight"] == 2.5
+
+
+def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
+    """The FOW swing-synergy knobs (appended last) pad a 36-knob record with the printed
+    extension values exactly: weights 0, centre 0.96, width 0.2 (`paper_params()`'s)."""
+    record = ROOT / "fitting" / "records" / "2026-12-12-trunk-w50.npy"
+    assert np.load(record).shape == (36,)
+    names = [k[0] for k in search_walk.KNOBS]
+    assert names[36:] == ["swing_GM", "swing_phase", "swing_width"]
+    ext = search_walk.params_at(search_walk.load_knobs(record)).extensions
+    printed = search_walk.sbbw_jax.paper_params().extensions
+    for field in ("swing_synergy", "swing_phase", "swing_width"):
+        np.testing.assert_array_equal(np.asarray(getattr(ext, field)),
+                                      np.asarray(getattr(printed, field)))
+    # the same in float32 (the package's default dtype, what `--export` writes: a knob range
+    # whose float32 midpoint is not the start value changes walk.json's last bits)
+    lo, hi = (search_walk._scaled(b).astype(np.float32) for b in (search_walk.LOWER,
+                                                                   search_walk.UPPER))
+    u32 = search_walk.load_knobs(record).astype(np.float32)
+    v = lo + np.clip(u32, np.float32(0), np.float32(1)) * (hi - lo)
+    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2]))
+    # a point that moves the GM knob moves GM's entry only
+    u = search_walk.load_knobs(record)
+    u[names.index("swing_GM")] = 0.25
+    w = np.asarray(search_walk.params_at(u).extensions.swing_synergy)
+    np.testing.assert_allclose(w, np.eye(9)[search_walk.GM] * 0.1, rtol=1e-6)
