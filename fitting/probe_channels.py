@@ -19,15 +19,16 @@ import json
 import pathlib
 import sys
 
-import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
 from sbbw_jax import analysis, sweep
 from sbbw_jax.constants import BFS, GC, IP, TA, VA
 from sbbw_jax.metrics import gait_metrics, trajectory_to_numpy
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import search_walk  # noqa: E402
 
 # name -> (target path, values, mode)
 PROBES = {
@@ -49,7 +50,6 @@ PROBES = {
     "x_com_ref": ("cerebellum.reference[0]", [1.0, 0.85, 0.7, 0.5, 1.2], "scale"),
     "hip_speed": ("initial.planted_hip_speed", [1.0, 0.85, 0.7, 0.55, 0.4], "scale"),
 }
-SLOW = (0.8, 0.9)  # f_PG [Hz], eta_PG of `--slow` (issue 3 point 3)
 
 
 def _swing_knee(metrics):
@@ -122,8 +122,7 @@ def main(argv=None):
     if args.smooth:
         params = sbbw_jax.with_config(params, hard=False)
     if args.slow:
-        params = eqx.tree_at(lambda p: (p.pattern.frequency, p.pattern.intensity), params,
-                             tuple(jnp.asarray(v) for v in SLOW))
+        params = search_walk.slow_params(params)
     names = args.only.split(",") if args.only else list(PROBES)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -5,7 +5,7 @@ A grid over the long-loop gains (scale factors on gk_COM = `cerebellum.gk[0]`, g
 gains crossed with `sweep.lesion_axis` (the grid point itself, `none`, and its `no_com_loop`
 and `weak_trunk_loop` lesions, point 9's `search_walk.LESIONED`: scale factors, so applied on
 top of the grid point), and the gains on the set's slow variant (f_PG 0.8, eta_PG 0.9 set
-exactly: issue 3 point 3, `search_walk.SLOW`). Every member is rolled out for `--seconds` by
+exactly: issue 3 point 3, `search_walk.slow_params`). Every member is rolled out for `--seconds` by
 `sweep.run_sweep` (hard mode as the set's config, each from its own walking start, which a
 variant shares with its grid point: the start does not depend on gk or the pattern);
 the speed is the mean COM speed over the last `--window` seconds. Per grid point it prints:
@@ -27,9 +27,7 @@ import pathlib
 import sys
 import time
 
-import equinox as eqx
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
@@ -37,19 +35,11 @@ from sbbw_jax import analysis, sweep
 from sbbw_jax.metrics import trajectory_to_numpy
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from search_walk import LESIONED, SLOW  # noqa: E402
+from search_walk import LESIONED, slow_params  # noqa: E402
 
 LESION_S = 10.0  # s: point 9 asks that each lesion trips or falls within this
 GAINS = {"gk_com": "cerebellum.gk[0]", "gk_trunk": "cerebellum.gk[1]",
          "f2_trunk": "cerebellum.f2[1]"}
-
-
-def slow_params(params):
-    """`params` with the `SLOW` pattern-generator values set exactly (a scale factor would
-    round: 1.2 x (0.9 / 1.2) is 0.90000004 in float32)."""
-    return eqx.tree_at(lambda p: (p.pattern.frequency, p.pattern.intensity), params,
-                       tuple(jnp.asarray(SLOW[k], params.pattern.frequency.dtype)
-                             for k in ("pattern.frequency", "pattern.intensity")))
 
 
 def trajectory_rows(params, axes, seconds: float, window_s: float,

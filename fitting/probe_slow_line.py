@@ -16,7 +16,6 @@ import argparse
 import pathlib
 import sys
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -47,9 +46,7 @@ def main(argv=None):
 
     def both(u):
         p = search_walk.params_at(u)
-        slow = eqx.tree_at(lambda q: (q.pattern.frequency, q.pattern.intensity), p,
-                           tuple(jnp.asarray(v, p.pattern.frequency.dtype)
-                                 for v in search_walk.SLOW.values()))
+        slow = search_walk.slow_params(p)
         state = sbbw_jax.initial_state(p)
         return (sbbw_jax.simulate(p, state, args.seconds),
                 sbbw_jax.simulate(slow, state, args.seconds), p, slow,

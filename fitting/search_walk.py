@@ -54,8 +54,8 @@ it (W 5 and 10) were not kept either (notebook).
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
 version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`; `fitting/reproduce_walk.py` chains stages
-1, 2, 3 and 6, the start-up searches and the refinements after stage 6 in one command. Each stage writes its best knobs (`NAME.npy`) and its cost
-history (`NAME.history.json`: per generation, wall time, best so far and the generation's best).
+1, 2, 3 and 6, the start-up searches and the refinements after stage 6 in one command. Each
+stage writes its best knobs (`NAME.npy`) and its cost history (`NAME.history.json`: per generation, wall time, best so far and the generation's best).
 
 Usage:
   python fitting/search_walk.py --stage1 98 --stage2 110 --out fitting/out/search
@@ -193,6 +193,16 @@ def params_at(u):
 
 LESIONED = ("no_com_loop", "weak_trunk_loop")  # issue 3 point 9: these must trip or fall
 SLOW = {"pattern.frequency": 0.8, "pattern.intensity": 0.9}  # issue 3 point 3: must walk
+
+
+def slow_params(params):
+    """`params` with the `SLOW` pattern-generator values set exactly (a scale factor would
+    round: 1.2 x (0.9 / 1.2) is 0.90000004 in float32)."""
+    return eqx.tree_at(lambda p: (p.pattern.frequency, p.pattern.intensity), params,
+                       tuple(jnp.asarray(SLOW[k], params.pattern.frequency.dtype)
+                             for k in ("pattern.frequency", "pattern.intensity")))
+
+
 VARIANT_SECONDS = 10.0  # s: the horizon of every variant's rollout
 VARIANT_WEIGHT = 10.0  # `--lesions`' weight on each lesioned variant's survival fraction
 

@@ -161,28 +161,22 @@ def _sections(params: ModelParams, n: int, strides: int):
 
 @eqx.filter_jit
 def _stride_jvp(params: ModelParams, state: ModelState, n: int, horizon, v):
-    """dP/dz v at `state`'s section vector, and the status after the stride (one member)."""
-    _, dz, status = jax.jvp(stride_map(params, state, n, horizon), (section_vector(state),),
-                            (v,), has_aux=True)
-    return dz, status
+    """dP/dz v at `state`'s section vector (one member)."""
+    return jax.jvp(lambda z: stride_map(params, state, n, horizon)(z)[0],
+                   (section_vector(state),), (v,))[1]
 
 
 def _member_multipliers(params: ModelParams, state: ModelState, n: int, horizon):
-    """(largest `N_MULTIPLIERS` multipliers or NaNs if the tangent is not finite, status)."""
-    z0 = section_vector(state)
-    status = int(_stride_jvp(params, state, n, horizon, jnp.zeros_like(z0))[1])
-    if status == STATUS_INVALID:
-        return np.full(N_MULTIPLIERS, np.nan), status
-
+    """The largest `N_MULTIPLIERS` multipliers, or NaNs if the tangent is not finite."""
     def jvp_fn(v):
-        dz = _stride_jvp(params, state, n, horizon, v)[0]
+        dz = _stride_jvp(params, state, n, horizon, v)
         if not np.all(np.isfinite(np.asarray(dz))):
             raise FloatingPointError("non-finite tangent")
         return dz
     try:
-        return multipliers(None, z0, jvp_fn), status
+        return multipliers(None, section_vector(state), jvp_fn)
     except (FloatingPointError, ArpackError):
-        return np.full(N_MULTIPLIERS, np.nan), status
+        return np.full(N_MULTIPLIERS, np.nan)
 
 
 def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
@@ -222,15 +216,16 @@ def model_floquet(params: ModelParams, strides: int = 4) -> list[dict]:
     ks = np.asarray(ks)
     start = jtu.tree_map(lambda a: a[np.arange(size), ks], states)
     after = jtu.tree_map(lambda a: a[np.arange(size), np.minimum(ks + 1, strides)], states)
-    results = [_member_multipliers(*jtu.tree_map(lambda a, i=i: a[i], (params, start)), n,
-                                   jnp.asarray(horizons[i])) for i in range(size)]
-    status = np.asarray([r[1] for r in results])
+    status = np.asarray(after.status)  # the trajectory's own stride from the section
+    lams = [np.full(N_MULTIPLIERS, np.nan) if status[i] == STATUS_INVALID else
+            _member_multipliers(*jtu.tree_map(lambda a, i=i: a[i], (params, start)), n,
+                                jnp.asarray(horizons[i])) for i in range(size)]
     z0 = np.asarray(jax.vmap(section_vector)(start))
     z1 = np.asarray(jax.vmap(section_vector)(after))
     out = []
     for i in range(size):
         ok = bool(valid[i] and status[i] == STATUS_OK)
-        lam = results[i][0]
+        lam = lams[i]
         radius = float(np.abs(lam[0]))
         residual, section_residual = (
             float(np.linalg.norm(b - a) / max(np.linalg.norm(a), 1e-12))
@@ -305,4 +300,3 @@ def orbit_response(params: ModelParams, section: int = 12, strides: int = 12,
             "fell": np.asarray(status)[1:].reshape(len(amplitudes), directions) != STATUS_OK,
             "jitter": jitter,
             "section_time_s": section * n * params.config.dt}
-
