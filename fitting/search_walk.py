@@ -50,6 +50,10 @@ the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in th
 batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
 sigma 0.03 and W 10 (then the flag `--slow`); session 6's refinements of the shipped knobs with
 it (W 5 and 10) were not kept either (notebook).
+`--orbit-weight W` (session 7, issue 4's acceptance 3) adds W x `orbit_term`: how far the
+nominal rollout's last strides are from repeating (log scale); two 25-generation refinements of
+the shipped knobs with W 2 and 5 (`--n-free 36`) found no set closer to a periodic orbit
+(docs/notes/2026-12-12-floquet.md, session 7).
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
@@ -278,8 +282,39 @@ def pitch_term(traj):
     return jax.nn.relu(fit_walk.max_trunk_pitch(traj) - PITCH_MARGIN)
 
 
+ORBIT_STRIDES = 10  # `orbit_term` averages the last this many stride-to-stride differences
+ORBIT_FLOOR = 1e-3  # `orbit_term`'s hinge: a difference below this counts as converged
+ORBIT_FALLEN = 3.0  # `orbit_term` of a rollout that is down at its end (log10(1 / floor))
+
+
+def stride_differences(traj, params):
+    """|x(t_{k+1}) - x(t_k)| at the pattern generator's period T = 1 / f_PG, t_k = k T, of the
+    rollout `traj` (one sample per step), x = (q without the hip's x [m, rad], qd [m/s,
+    rad/s]), each x(t_k) interpolated linearly between the two samples around t_k (a stride
+    is not a whole number of steps); shape (floor(t_end / T) - 2,)."""
+    x = jnp.concatenate([traj.q[:, 1:], traj.qd], axis=1)
+    period_steps = 1.0 / (params.pattern.frequency * params.config.dt)
+    n_strides = int(traj.t.shape[0] * float(params.config.dt) * float(params.pattern.frequency))
+    f = jnp.arange(1, n_strides) * period_steps
+    i = jnp.clip(jnp.floor(f).astype(int), 0, x.shape[0] - 2)
+    w = (f - i)[:, None]
+    sections = (1 - w) * x[i] + w * x[i + 1]
+    return jnp.linalg.norm(jnp.diff(sections, axis=0), axis=1)
+
+
+def orbit_term(traj, params):
+    """`--orbit-weight`'s term: relu(log10(mean of the last `ORBIT_STRIDES`
+    `stride_differences` / `ORBIT_FLOOR`)), `ORBIT_FALLEN` if the rollout is down at its end. A
+    gait on a stable periodic orbit (every Floquet multiplier inside the unit circle, issue 4)
+    has stride differences that decay geometrically to the rounding floor; the shipped gait's
+    stay at 0.1-0.4 (a bounded, weakly expanding attractor: docs/notes/2026-12-12-floquet.md)."""
+    late = jnp.mean(stride_differences(traj, params)[-ORBIT_STRIDES:])
+    term = jax.nn.relu(jnp.log10(late / ORBIT_FLOOR))
+    return jnp.where(traj.status[-1] == 0, term, ORBIT_FALLEN)
+
+
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
-                  pitch_weight=0.0, slow_weight=0.0):
+                  pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -294,12 +329,13 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         term = float(lesion_term(distance, nominal))
         pitch = float(pitch_term(traj))
         slow = float(slow_term(slow_up))
+        orbit = float(orbit_term(traj, p))
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
-                     "pitch_term": pitch,
+                     "pitch_term": pitch, "orbit_term": orbit,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
                      "slow_term": slow,
                      "total": base + lesion_weight * term + pitch_weight * pitch
-                     + slow_weight * slow,
+                     + slow_weight * slow + orbit_weight * orbit,
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
@@ -312,7 +348,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
-              slow_weight=0.0):
+              slow_weight=0.0, orbit_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -322,7 +358,9 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     in `VARIANT_SECONDS` relative to the nominal rollout's (the same vmapped batch). With
     `pitch_weight` W > 0, plus W x `pitch_term` of the nominal rollout (max trunk pitch past
     9 deg). With `slow_weight` W > 0, plus W x `slow_term`: the fraction of `VARIANT_SECONDS`
-    the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10)."""
+    the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10). With
+    `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
+    strides are from repeating)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -343,18 +381,20 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
             total = total + VARIANT_WEIGHT * jnp.sum(lesion_survival(p))
         if slow_weight:
             total = total + slow_weight * slow_term(slow_outcome(p)[1])
+        if orbit_weight:
+            total = total + orbit_weight * orbit_term(traj, p)
         return total
     return jax.jit(jax.vmap(one))
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
-           robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0):
+           robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
     1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
-                                   slow_weight),
+                                   slow_weight, orbit_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          n_free=n_free, start_competes=False, save_mean=True)
 
@@ -421,6 +461,12 @@ def main(argv=None):
     parser.add_argument("--slow-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x the fraction of 10 s the slow (f_PG 0.8, "
                              "eta_PG 0.9) variant is down")
+    parser.add_argument("--orbit-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x relu(log10(the last 10 stride-to-stride "
+                             "state differences' mean / 1e-3)) of the nominal rollout")
+    parser.add_argument("--n-free", type=int, metavar="N",
+                        help="refinement searches only the first N knobs (36: the refinements "
+                             "of the shipped set, without the FOW swing knobs)")
     parser.add_argument("--start-from", metavar="SET",
                         help="with --export: keep SET's standing schedule and initiation pulse")
     parser.add_argument("--lesion-report", nargs="+", metavar="KNOBS.npy",
@@ -430,7 +476,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
-                      args.lesion_weight, args.pitch_weight, args.slow_weight)
+                      args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -440,9 +486,9 @@ def main(argv=None):
     if args.refine:
         third = search(args.seconds, getattr(fit_walk, args.cost), args.stage3,
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
-                       lesions=args.lesions, robust=args.robust,
+                       lesions=args.lesions, n_free=args.n_free, robust=args.robust,
                        lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
-                       slow_weight=args.slow_weight)
+                       slow_weight=args.slow_weight, orbit_weight=args.orbit_weight)
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])

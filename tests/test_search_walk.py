@@ -175,3 +175,52 @@ def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
     u[names.index("swing_GM")] = 0.25
     w = np.asarray(search_walk.params_at(u).extensions.swing_synergy)
     np.testing.assert_allclose(w, np.eye(9)[search_walk.GM] * 0.1, rtol=1e-6)
+
+
+def _periodic_traj(period_s, dt, seconds, growth=0.0, fall_at=None):
+    """q, qd = (1 + growth)^(t / period) sin(2 pi t / period + 1) in every coordinate."""
+    class Traj:
+        t = np.arange(int(seconds / dt)) * dt
+        status = np.zeros(t.shape[0], int)
+    wave = (1 + growth) ** (Traj.t / period_s) * np.sin(2 * np.pi * Traj.t / period_s + 1.0)
+    Traj.q = Traj.qd = np.repeat(wave[:, None], 9, axis=1)
+    if fall_at is not None:
+        Traj.status[int(fall_at / dt):] = 1
+    return Traj
+
+
+def test_stride_differences_vanish_on_a_periodic_signal_whose_period_is_not_whole_steps():
+    """The sections are interpolated at t_k = k / f_PG: a periodic signal of period 1 / f_PG
+    (1538.46 steps at the shipped f_PG 1.3, dt 0.5 ms) repeats to interpolation error, where
+    sampling at whole steps would leave |x'| x 0.46 dt; a signal growing 1 % a period does not."""
+    p = search_walk.START
+    period = 1.0 / float(p.pattern.frequency)
+    dt = float(p.config.dt)
+    assert abs(period / dt - round(period / dt)) > 0.3  # not a whole number of steps
+    flat = np.asarray(search_walk.stride_differences(_periodic_traj(period, dt, 10.0), p))
+    assert flat.shape == (int(10.0 / period) - 2,)
+    assert np.max(flat) < 1e-4
+    grown = np.asarray(search_walk.stride_differences(
+        _periodic_traj(period, dt, 10.0, growth=0.01), p))
+    assert np.min(grown) > 1e-4 * 100
+    assert float(search_walk.orbit_term(_periodic_traj(period, dt, 10.0), p)) == 0.0
+
+
+def test_orbit_term_is_log10_of_the_late_difference_over_the_floor_and_capped_when_down():
+    p = search_walk.START
+    period, dt = 1.0 / float(p.pattern.frequency), float(p.config.dt)
+    traj = _periodic_traj(period, dt, 12.0, growth=0.01)
+    late = np.mean(np.asarray(search_walk.stride_differences(traj, p))[-10:])
+    assert np.isclose(float(search_walk.orbit_term(traj, p)),
+                      np.log10(late / search_walk.ORBIT_FLOOR), rtol=1e-4)
+    down = _periodic_traj(period, dt, 12.0, fall_at=11.0)
+    assert float(search_walk.orbit_term(down, p)) == search_walk.ORBIT_FALLEN
+
+
+def test_orbit_weight_and_n_free_options_reach_the_search(monkeypatch, tmp_path):
+    seen = {}
+    monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
+    monkeypatch.setattr(search_walk, "export", lambda *a: None)
+    search_walk.main(["--refine", str(STAGE6), "--orbit-weight", "2", "--n-free", "36",
+                      "--out", str(tmp_path)])
+    assert seen["orbit_weight"] == 2.0 and seen["n_free"] == 36

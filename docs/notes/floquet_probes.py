@@ -8,6 +8,8 @@
   python docs/notes/floquet_probes.py surrogate tactile|reflex   # ... with smooth tangents
   python docs/notes/floquet_probes.py kicks         # session 6: finite kicks, float64
   python docs/notes/floquet_probes.py growth        # session 6: power-iteration estimate
+  python docs/notes/floquet_probes.py mode          # session 7: the leading eigenvector
+  python docs/notes/floquet_probes.py damping       # session 7: muscle damping scaled
 """
 
 import functools
@@ -235,7 +237,68 @@ def kicks():
               f"{(med[-1] / med[0]) ** (1 / (len(med) - 1)):.3f}")
 
 
+def _jitted_stride_jvp(params, state):
+    z0 = floquet.section_vector(state)
+    fn = floquet.stride_map(params, state, N)
+    return z0, jax.jit(lambda v: jax.jvp(lambda y: fn(y)[0], (z0,), (v,))[1])
+
+
+def mode(k=30):
+    """The leading eigenvector of the whole map at section k, by block and by channel."""
+    from scipy.sparse.linalg import LinearOperator, eigs
+    s = jtu.tree_map(lambda a: a[k], section(k + 1))
+    z0, jvp = _jitted_stride_jvp(PARAMS, s)
+    operator = LinearOperator((z0.size, z0.size), dtype=np.float64,
+                              matvec=lambda v: np.asarray(jvp(jnp.asarray(v.ravel()))))
+    values, vectors = eigs(operator, k=4, which="LM", ncv=20, tol=1e-8)
+    lead = np.argmax(np.abs(values))
+    v = np.real(vectors[:, lead]) / np.linalg.norm(np.real(vectors[:, lead]))
+    print(f"section {k}: multipliers {np.round(values[np.argsort(-np.abs(values))], 4)}")
+    from sbbw_jax.constants import COORDINATES, JOINTS, LEGS, MUSCLES
+    print("q:", dict(zip(COORDINATES[1:], np.round(v[:8], 3))))
+    print("qd:", dict(zip(COORDINATES, np.round(v[8:17], 3))))
+    print(f"activation filters {np.linalg.norm(v[17:53]):.3f}, cerebellar filters "
+          f"{np.round(v[53:57], 3)}, anchors {np.round(v[57:61], 3)}, previous estimate "
+          f"{np.round(v[61:65], 3)}")
+    i = floquet.PLANT_SIZE + 8
+    joints = [f"{j} {leg}" for leg in LEGS for j in JOINTS]
+    channels = {"sensory": joints + ["trunk pitch", "tactile right", "tactile left"],
+                "cortical": ["COM right", "pitch right", "COM left", "pitch left"],
+                "motor": [f"{m} {leg}" for leg in LEGS for m in MUSCLES]}
+    for name, line in (("sensory", s.sensory), ("cortical", s.cortical), ("motor", s.motor)):
+        taps = np.linalg.norm(v[i:i + line.buffer.size].reshape(line.buffer.shape), axis=0)
+        print(f"{name} taps {np.linalg.norm(taps):.3f}:",
+              {c: round(float(x), 3) for c, x in zip(channels[name], taps) if x > 0.01})
+        i += line.buffer.size
+    print("qd at the section:", dict(zip(COORDINATES, np.round(np.asarray(s.plant.qd), 2))))
+
+
+def damping(factors=((True, 0.7), (True, 1.5), (True, 2.0), (True, 3.0), (False, 1.5),
+                     (False, 2.0))):
+    """Largest multipliers at sections 20 and 30 with b_pass of the hip muscles (True) or of
+    all muscles scaled, each variant's gait left to settle from the walking start."""
+    hip = jnp.asarray(PARAMS.muscles.moment_arms[2] != 0)
+    variants = {"nominal": PARAMS} | {
+        f"{'hip' if only_hip else 'all'} b_pass x{f}": eqx.tree_at(
+            lambda p: p.muscles.b_pass, PARAMS,
+            PARAMS.muscles.b_pass * jnp.where(hip | (not only_hip), f, 1.0))
+        for only_hip, f in factors}
+    batch = jtu.tree_map(lambda *x: jnp.stack(x), *variants.values())
+    states = floquet._sections(batch, N, 31)
+    for i, name in enumerate(variants):
+        member = jtu.tree_map(lambda a, i=i: a[i], (batch, states))
+        if int(member[1].status[-1]) != 0:
+            print(f"{name}: falls at {float(member[1].fall_time[-1]):.2f} s")
+            continue
+        radius = [floquet.multipliers(None, *_jitted_stride_jvp(
+            member[0], jtu.tree_map(lambda a, k=k: a[k], member[1])))[:3] for k in (20, 30)]
+        speed = float(member[1].plant.q[30, 0] - member[1].plant.q[20, 0]) / (
+            10 * N * float(PARAMS.config.dt))
+        print(f"{name}: |multipliers| section 20 {np.round(np.abs(radius[0]), 3)}, 30 "
+              f"{np.round(np.abs(radius[1]), 3)}, speed {speed:.3f} m/s")
+
+
 if __name__ == "__main__":
     {"differences": differences, "residual": residual, "secant": secant, "full": full,
      "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks,
-     "growth": growth}[sys.argv[1]]()
+     "growth": growth, "mode": mode, "damping": damping}[sys.argv[1]]()
