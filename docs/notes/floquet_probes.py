@@ -9,7 +9,11 @@
   python docs/notes/floquet_probes.py kicks         # session 6: finite kicks, float64
   python docs/notes/floquet_probes.py growth        # session 6: power-iteration estimate
   python docs/notes/floquet_probes.py mode          # session 7: the leading eigenvector
-  python docs/notes/floquet_probes.py damping       # session 7: muscle damping scaled
+  python docs/notes/floquet_probes.py scan NAME F...  # session 7: one value scaled by each F
+      (NAME: gk1, gk2, gb1, gb2, ia1, f2_1, xref, b_hip, b_all; e.g. `scan b_hip 0.7 1.5 2 3`; an
+      argument OTHER=F scales OTHER by F first, in the nominal too: `scan gb1 1.5 gk1=1.1`)
+  python docs/notes/floquet_probes.py grid NAME=F,F,... NAME=F,...  # session 7: sections 30-50
+  python docs/notes/floquet_probes.py ritz          # session 7: subspace iteration vs ARPACK
 """
 
 import functools
@@ -273,32 +277,106 @@ def mode(k=30):
     print("qd at the section:", dict(zip(COORDINATES, np.round(np.asarray(s.plant.qd), 2))))
 
 
-def damping(factors=((True, 0.7), (True, 1.5), (True, 2.0), (True, 3.0), (False, 1.5),
-                     (False, 2.0))):
-    """Largest multipliers at sections 20 and 30 with b_pass of the hip muscles (True) or of
-    all muscles scaled, each variant's gait left to settle from the walking start."""
-    hip = jnp.asarray(PARAMS.muscles.moment_arms[2] != 0)
-    variants = {"nominal": PARAMS} | {
-        f"{'hip' if only_hip else 'all'} b_pass x{f}": eqx.tree_at(
-            lambda p: p.muscles.b_pass, PARAMS,
-            PARAMS.muscles.b_pass * jnp.where(hip | (not only_hip), f, 1.0))
-        for only_hip, f in factors}
+def _scaled(name: str, factor: float, params=PARAMS):
+    """`params` with one value scaled: gk1 / gk2 and gb1 / gb2 (the cerebellar loops' gains and
+    rate gains), ia1 / f2_1 (the COM channel's I_a and F2), xref (x_com_ref), b_hip / b_all (b_pass of the hip muscles / of all
+    muscles)."""
+    hip = jnp.asarray(params.muscles.moment_arms[2] != 0)
+    where = {"gk1": (lambda p: p.cerebellum.gk, jnp.asarray([True, False])),
+             "gk2": (lambda p: p.cerebellum.gk, jnp.asarray([False, True])),
+             "gb1": (lambda p: p.cerebellum.gb, jnp.asarray([True, False])),
+             "gb2": (lambda p: p.cerebellum.gb, jnp.asarray([False, True])),
+             "ia1": (lambda p: p.cerebellum.i_a, jnp.asarray([True, False])),
+             "f2_1": (lambda p: p.cerebellum.f2, jnp.asarray([True, False])),
+             "xref": (lambda p: p.cerebellum.reference, jnp.asarray([True, False])),
+             "b_hip": (lambda p: p.muscles.b_pass, hip),
+             "b_all": (lambda p: p.muscles.b_pass, jnp.ones(9, bool))}
+    path, mask = where[name]
+    return eqx.tree_at(path, params, path(params) * jnp.where(mask, factor, 1.0))
+
+
+def _report(variants: dict, sections=(20, 30)):
+    """Largest multipliers at each of `sections` and the speed between the first and last
+    section of each variant (label -> params), its gait left to settle from the walking
+    start (one vmapped batch of sections)."""
     batch = jtu.tree_map(lambda *x: jnp.stack(x), *variants.values())
-    states = floquet._sections(batch, N, 31)
-    for i, name in enumerate(variants):
+    states = floquet._sections(batch, N, max(sections) + 1)
+    for i, label in enumerate(variants):
         member = jtu.tree_map(lambda a, i=i: a[i], (batch, states))
         if int(member[1].status[-1]) != 0:
-            print(f"{name}: falls at {float(member[1].fall_time[-1]):.2f} s")
+            print(f"{label}: falls at {float(member[1].fall_time[-1]):.2f} s")
             continue
-        radius = [floquet.multipliers(None, *_jitted_stride_jvp(
-            member[0], jtu.tree_map(lambda a, k=k: a[k], member[1])))[:3] for k in (20, 30)]
-        speed = float(member[1].plant.q[30, 0] - member[1].plant.q[20, 0]) / (
-            10 * N * float(PARAMS.config.dt))
-        print(f"{name}: |multipliers| section 20 {np.round(np.abs(radius[0]), 3)}, 30 "
-              f"{np.round(np.abs(radius[1]), 3)}, speed {speed:.3f} m/s")
+        radius = [np.abs(floquet.multipliers(None, *_jitted_stride_jvp(
+            member[0], jtu.tree_map(lambda a, k=k: a[k], member[1]))))[:3] for k in sections]
+        q = member[1].plant.q
+        speed = float(q[sections[-1], 0] - q[sections[0], 0]) / (
+            (sections[-1] - sections[0]) * N * float(PARAMS.config.dt))
+        print(f"{label}: |multipliers| " + ", ".join(
+            f"section {k} {np.round(r, 3)}" for k, r in zip(sections, radius))
+            + f"; speed {speed:.3f} m/s", flush=True)
+
+
+def scan(name: str, factors, base=()):
+    """`_report` of the set with `name` scaled by each factor (`_scaled`); `base`: (name,
+    factor) pairs applied first, to the nominal too."""
+    start = PARAMS
+    for other, f in base:
+        start = _scaled(other, f, start)
+    _report({"nominal" + "".join(f", {o} x{f:g}" for o, f in base): start} | {
+        f"{name} x{f:g}": _scaled(name, f, start) for f in factors})
+
+
+def grid(axes: dict, sections=(30, 40, 50)):
+    """`_report` at `sections` over the product of the scalings in `axes` (name -> factors)."""
+    import itertools
+    variants = {}
+    for combo in itertools.product(*axes.values()):
+        p = PARAMS
+        for name, f in zip(axes, combo):
+            p = _scaled(name, f, p)
+        variants[", ".join(f"{n} x{f:g}" for n, f in zip(axes, combo))] = p
+    _report(variants, sections)
+
+
+def leading_ritz_values(jvp_fn, size: int, dtype, key, k: int = 4, iterations: int = 8):
+    """The `k` largest eigenvalues of the linear map `jvp_fn` ((size,) -> (size,)) by subspace
+    iteration, traceable (vmappable, a candidate CMA-ES term): `iterations` products with a
+    block of k orthonormalized vectors (random at start), then the Rayleigh-Ritz values of the
+    last block, sorted by modulus, complex (k,)."""
+    block = jnp.linalg.qr(jax.random.normal(key, (size, k), dtype))[0]
+    apply = jax.vmap(jvp_fn, in_axes=1, out_axes=1)
+
+    def iterate(basis, _):
+        return jnp.linalg.qr(apply(basis))[0], None
+    basis = jax.lax.scan(iterate, block, None, length=iterations - 1)[0]
+    ritz = jnp.linalg.eigvals(basis.T @ apply(basis))
+    return ritz[jnp.argsort(-jnp.abs(ritz))]
+
+
+def ritz(k=30):
+    """`leading_ritz_values` at section k against ARPACK, with its wall time."""
+    import time
+    s = jtu.tree_map(lambda a: a[k], section(k + 1))
+    z0, jvp = _jitted_stride_jvp(PARAMS, s)
+    fn = floquet.stride_map(PARAMS, s, N)
+    def tangent(v):
+        return jax.jvp(lambda y: fn(y)[0], (z0,), (v,))[1]
+    for iterations in (4, 6, 8):
+        start = time.time()
+        values = jax.jit(lambda key, i=iterations: leading_ritz_values(
+            tangent, z0.size, z0.dtype, key, 4, i))(jax.random.PRNGKey(0))
+        print(f"{iterations} iterations of 4 vectors: |Ritz values| "
+              f"{np.round(np.abs(np.asarray(values)), 4)}, {time.time() - start:.1f} s")
+    print(f"ARPACK: {np.round(np.abs(floquet.multipliers(None, z0, jvp)), 4)}")
 
 
 if __name__ == "__main__":
     {"differences": differences, "residual": residual, "secant": secant, "full": full,
      "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks,
-     "growth": growth, "mode": mode, "damping": damping}[sys.argv[1]]()
+     "growth": growth, "mode": mode,
+     "scan": lambda: scan(sys.argv[2], [float(f) for f in sys.argv[3:] if "=" not in f],
+                          [(a.split("=")[0], float(a.split("=")[1])) for a in sys.argv[3:]
+                           if "=" in a]),
+     "ritz": ritz,
+     "grid": lambda: grid({a.split("=")[0]: [float(f) for f in a.split("=")[1].split(",")]
+                           for a in sys.argv[2:]})}[sys.argv[1]]()
