@@ -36,6 +36,19 @@ def main(argv=None):
         late_d, late_v = np.asarray(durations[2:]), np.asarray(speeds[2:])
         steady = bool(np.ptp(late_d) < 0.05 * late_d.mean()
                       and np.ptp(late_v) < 0.1 * max(abs(late_v.mean()), 1e-6))
+    notes = [f"The set stands on its standing schedule until the trigger at "
+             f"{float(run.params.pattern.initiation_onset):g} s (`sbbw_jax.standing`), then "
+             f"walks on its walking values with the IP pulse."]
+    ratio = speed_gap_ratio(speeds)
+    if steady is False and ratio is not None:
+        notes.append(
+            f"Why not steady: from the 2nd cycle on the per-cycle speed approaches its limit "
+            f"geometrically, each cycle's speed increment {ratio:.2f} times the last (median "
+            f"ratio), so the gap to the steady speed closes to 10 % only after about "
+            f"{np.log(0.1) / np.log(ratio):.1f} cycles. That rate is the walking gait's own "
+            f"(its slowest mode), not the pulse's: searches of the pulse and of a launch that "
+            f"pre-loads momentum changed the third cycle's speed but not the rate "
+            f"(docs/notes/2026-12-12-calibration.md, sessions 3-4).")
     if m["fell"] and len(durations) < 4:
         verdict = f"not reproduced: {analysis.fell_text(m)} after {len(durations)} cycle(s)"
     elif steady:
@@ -58,10 +71,20 @@ def main(argv=None):
         "cycle_durations_s": durations, "cycle_speeds_mps": speeds,
         "metrics": {k: m[k] for k in ("speed_mps", "cycles", "fell", "fall_time_s",
                                       "distance_m")},
-        "notes": [f"The set stands on its standing schedule until the trigger at "
-                  f"{float(run.params.pattern.initiation_onset):g} s (`sbbw_jax.standing`), "
-                  f"then walks on its walking values with the IP pulse."],
+        "speed_increment_ratio": ratio,
+        "notes": notes,
     })
+
+
+def speed_gap_ratio(speeds) -> float | None:
+    """Median ratio of successive per-cycle speed increments from the 2nd cycle on (the
+    factor by which the gap to a geometrically approached limit shrinks a cycle); None with
+    fewer than 4 cycles or a ratio outside (0, 1)."""
+    increments = np.diff(np.asarray(speeds[1:], float))
+    if increments.size < 2 or np.any(increments == 0):
+        return None
+    ratio = float(np.median(increments[1:] / increments[:-1]))
+    return ratio if 0 < ratio < 1 else None
 
 
 def analysis_bounce(run):

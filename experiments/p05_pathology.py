@@ -8,7 +8,8 @@ Usage: python experiments/p05_pathology.py [--seconds 10] [--params FILE_OR_NAME
 
 import numpy as np
 
-from sbbw_jax import analysis, metrics, report
+from sbbw_jax import analysis, costs, metrics, report
+from sbbw_jax.constants import TA
 
 
 def main(argv=None):
@@ -48,7 +49,25 @@ def main(argv=None):
         "verdict": verdict, "criterion": "; ".join(f"{k}: {v}" for k, v in
                                                     metrics.PATHOLOGICAL_CRITERIA.items()),
         "features": features, "measures": measures,
+        "notes": [foot_slap_note(tr, m)] if features.get("foot_slap") else [],
     })
+
+
+def foot_slap_note(tr: dict, m: dict) -> str:
+    """Why the foot slaps: TA (the dorsiflexor that lowers the foot under control after heel
+    contact) at the right heel strike, against its peak over the cycle, model and human."""
+    n = analysis.valid_length(tr)
+    avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"],
+                                 n_points=100)
+    model = avg["mean"][:, TA]
+    human = costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)[TA]
+    return (f"Why the foot slaps: at heel strike (0 % of the cycle) the model's TA activation "
+            f"is {model[0] / model.max():.0%} of its peak over the cycle (peak at "
+            f"{int(np.argmax(model))} %), the human TA envelope's {human[0] / human.max():.0%} "
+            f"(peak at {int(np.argmax(human))} %): the foot is lowered with little dorsiflexor "
+            f"braking (foot_slap measure {m['pathological_measures']['foot_slap']:.2f}, the "
+            f"fraction of landings whose toe-lowering speed peaks above "
+            f"{metrics.SLAP_SPEED:g} rad/s).")
 
 
 if __name__ == "__main__":

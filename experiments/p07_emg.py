@@ -23,7 +23,7 @@ def main(argv=None):
     n = analysis.valid_length(tr)
     avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"] or [],
                                  n_points=100)
-    r = None
+    r, lags = None, {}
     verdict = analysis.no_cycles_verdict(m)
     if avg is not None:
         human = costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)  # (9, 100)
@@ -33,6 +33,10 @@ def main(argv=None):
             a, b = model[i] - model[i].mean(), human[i] - human[i].mean()
             den = np.sqrt((a**2).sum() * (b**2).sum())
             r[name] = float((a * b).sum() / den) if den > 0 else None
+        for name in PAPER_BEST:
+            i = MUSCLES.index(name)
+            if r[name] is not None:
+                lags[name] = (*best_lag(model[i], human[i]), r[name])
         ranked = sorted((k for k in r if r[k] is not None), key=lambda k: -r[k])
         matched = [k for k in PAPER_BEST if r.get(k) is not None and r[k] >= MATCH_R]
         if len(matched) == 4 and set(ranked[:4]) == set(PAPER_BEST):
@@ -52,7 +56,39 @@ def main(argv=None):
         "criterion": (f"GM, BFS, SO and IP each match (cycle correlation r >= {MATCH_R:g}) and "
                       f"are the 4 best matched muscles"),
         "correlations": r,
+        "best_lags": lags,
+        "notes": [lag_note(lags, run.params)] if lags else [],
     })
+
+
+def best_lag(model: np.ndarray, human: np.ndarray) -> tuple[int, float]:
+    """(shift in % of the cycle, r) of the circular shift of `model` (100,) that correlates
+    best with `human` (100,); a positive shift means the model is late."""
+    a, b = model - model.mean(), human - human.mean()
+    den = np.sqrt((a**2).sum() * (b**2).sum())
+    if den == 0:
+        return 0, float("nan")
+    rs = [float((np.roll(a, -k) * b).sum() / den) for k in range(-50, 50)]
+    k = int(np.argmax(rs))
+    return k - 50, rs[k]
+
+
+def lag_note(lags: dict, params) -> str:
+    """The paper's best-matched muscles: timing (a shift fixes r) or shape; and the lag the
+    activation filter rho^2 / (s + rho)^2 itself puts between command and activation (its
+    group delay 2 / rho, in % of the pattern generator's cycle)."""
+    parts = []
+    for name, (shift, r_shifted, r) in lags.items():
+        kind = ("timing" if r_shifted >= MATCH_R > r else "shape" if r_shifted < MATCH_R else
+                "matched")
+        parts.append(f"{name} r {r:.2f}, best at a shift of {shift:+d} % of the cycle "
+                     f"(r {r_shifted:.2f}: {kind})")
+    return ("Why they differ (a positive shift: the model's activation is late): "
+            + "; ".join(parts) + ". 'timing': shifting the model's activation in time would "
+            f"match; 'shape': no shift reaches r {MATCH_R:g}. The activation filter alone delays "
+            f"the activation {2 / float(params.muscles.rho) * 1e3:.0f} ms behind its command "
+            f"({200 * float(params.pattern.frequency) / float(params.muscles.rho):.0f} % of "
+            "the cycle; the paper, like P7, compares the activation act).")
 
 
 if __name__ == "__main__":

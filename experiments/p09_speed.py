@@ -52,6 +52,8 @@ def main(argv=None):
     speeds = grid.summary["speed_mps"][walked]
     ref_rows = {float(x): (None if fl else float(s)) for x, s, fl in zip(xref, sp, fell,
                                                                          strict=True)}
+    mono = np.nan
+    notes = []
     if not walked.any():
         verdict = (f"not reproduced: all {walked.size} grid members fell (latest at "
                    f"{np.nanmax(grid.summary['fall_time_s']):.2f} s)")
@@ -62,6 +64,17 @@ def main(argv=None):
         mono = np.corrcoef(speeds, drive)[0, 1] if walked.sum() > 2 else np.nan
         verdict = ("reproduced" if len(ok) == len(PAPER_XREF) and all(ok) and mono > 0.5
                    else "partly" if walked.any() else "differs")
+        fs, etas = np.repeat(f, n)[walked], np.tile(eta, n)[walked]
+        notes.append(
+            f"Where it walks: f_PG {fs.min():g}-{fs.max():g} and eta_PG {etas.min():g}-"
+            f"{etas.max():g} ({int(walked.sum())} of {walked.size} members); among them speed "
+            f"correlates with f_PG + eta_PG at r {mono:.2f}. The set was calibrated at f_PG "
+            f"{float(run.params.pattern.frequency):g}, eta_PG "
+            f"{float(run.params.pattern.intensity):g} only"
+            + (f", and at f_PG 0.8, eta_PG 0.9 {int(fell.sum())} of {fell.size} x_com_ref "
+               f"values fall (at {', '.join(f'{t:.2f}' for t in ft[fell])} s): the slow gait "
+               f"the paper reports needs its own calibration term (issue 3 point 3; "
+               f"docs/notes/2026-12-12-calibration.md, session 6)." if fell.any() else "."))
     return report.finish(run, {
         "id": "P9", "result": "speed by f_PG, eta_PG (Fig. 15); by x_com_ref",
         "paper": "faster with f_PG and eta_PG; 0.65 (x_com_ref 0.18) and 0.72 m/s (0.25) at "
@@ -76,6 +89,8 @@ def main(argv=None):
         "grid": {"f_pg": f, "eta_pg": eta, "speed_mps": grid.grid("speed_mps"),
                  "fell": grid.grid("fell"), "fall_time_s": grid.grid("fall_time_s")},
         "x_com_ref": ref_rows, "settings": {"window_s": window, "n": n},
+        "speed_drive_correlation": None if np.isnan(mono) else float(mono),
+        "notes": notes,
     })
 
 

@@ -9,7 +9,10 @@ Usage: python experiments/p13_lesions.py [--seconds 10] [--params FILE_OR_NAME] 
 """
 
 
+import numpy as np
+
 from sbbw_jax import analysis, plotting, report, sweep
+from sbbw_jax.constants import MUSCLES
 
 PAPER = {"no_com_loop": "forward trip", "weak_trunk_loop": "forward trip",
          "weak_i2": "forward trip", "no_reflex": "toe scuff, forward trip"}
@@ -42,6 +45,7 @@ def main(argv=None):
     fig.savefig(run.out / "lesions_com.png", dpi=100)
     run.figures.insert(0, "lesions_com.png")
     nominal = rows[0]
+    notes = [collapse_note(trs, axis.labels), loop_drive_note(trs[0], p)]
     matches = [r for r in rows[1:] if r["fell"] and "forward" in r["failure_mode"]
                and ("toe scuff" in r["failure_mode"]) == ("toe scuff" in r["paper"])]
     if nominal["fell"]:
@@ -62,7 +66,71 @@ def main(argv=None):
         "criterion": "nominal walks; each lesion falls forward, with a toe scuff exactly for "
                      "no_reflex (analysis.failure_mode)",
         "lesions": rows, "scales": {k: v for k, v in sweep.LESIONS.items()},
+        "notes": [n for n in notes if n],
     })
+
+
+SETTLE_S = 1.0  # s: the nominal's trunk-pitch range is taken after its start transient
+
+
+def _at_fall(tr: dict):
+    """(largest knee flexion [deg], COM x minus the rearmost and the foremost contact point's x
+    [m]) at the last sample before the fall."""
+    n = analysis.valid_length(tr) - 1
+    x = tr["contact_position"][n, :, 0]
+    com = tr["com"][n, 0]
+    return np.rad2deg(tr["q"][n, [4, 7]]).max(), com - x.min(), com - x.max()
+
+
+def collapse_note(trs, labels) -> str | None:
+    """How the fallen lesions end, against the nominal (first) rollout: when and which way the
+    trunk pitch first leaves the nominal's range (both after their first `SETTLE_S`), and the
+    knees and the COM against the feet at the fall (the paper's forward trip has the COM ahead of
+    both feet). Rollouts no longer than twice `SETTLE_S` (quick runs) are taken whole."""
+    nominal, n0 = trs[0], analysis.valid_length(trs[0])
+    settle = SETTLE_S if nominal["t"][n0 - 1] > 2 * SETTLE_S else 0.0
+    pitch = nominal["q"][:n0, 2][nominal["t"][:n0] >= settle]
+    lo, hi = pitch.min(), pitch.max()
+    parts = []
+    for name, tr in zip(labels[1:], trs[1:], strict=True):
+        n = analysis.valid_length(tr)
+        if n == len(tr["t"]):
+            continue
+        out = np.flatnonzero(((tr["q"][:n, 2] < lo) | (tr["q"][:n, 2] > hi))
+                             & (tr["t"][:n] >= settle))
+        knee, behind_rear, past_front = _at_fall(tr)
+        where = ("ahead of both feet" if past_front > 0 else
+                 "behind both feet" if behind_rear < 0 else
+                 f"between the feet, {-past_front:.2f} m behind the front one")
+        left = (f"falls within the first {settle:g} s" if tr["t"][n] < settle else
+                "the trunk pitch stays in the nominal range" if out.size == 0 else
+                f"the trunk pitch leaves the nominal range "
+                f"{'backward' if tr['q'][out[0], 2] < lo else 'forward'} "
+                f"{tr['t'][n] - tr['t'][out[0]]:.2f} s before the fall")
+        parts.append(f"{name}: {left}; at the fall knees up to {knee:.0f} deg flexed, COM "
+                     f"{where}")
+    if not parts:
+        return None
+    return (f"How the lesions fall (the nominal's trunk pitch after {settle:g} s: "
+            f"{np.rad2deg(lo):.1f} to {np.rad2deg(hi):.1f} deg): " + "; ".join(parts)
+            + ". Where the COM is not ahead of the front foot the fall is not the paper's "
+            "forward trip.")
+
+
+def loop_drive_note(tr: dict, p) -> str:
+    """What each long loop adds to the motor command in the nominal gait: the mean and RMS of
+    W_C u_cb [m] per muscle over both legs and the rollout (the undelayed u_cb; the cortical
+    delay only shifts it), the three largest by RMS per channel."""
+    u_cb = tr["cerebellar_command"][: analysis.valid_length(tr)]  # (t, leg, channel)
+    w = np.asarray(p.cerebellum.distribution)  # (muscle, channel)
+    parts = []
+    for c, channel in enumerate(("COM", "trunk")):
+        drive = u_cb[:, :, c, None] * w[None, None, :, c]
+        mean, rms = drive.mean(axis=(0, 1)), np.sqrt((drive ** 2).mean(axis=(0, 1)))
+        parts.append(f"{channel} loop: " + ", ".join(
+            f"{MUSCLES[m]} {mean[m]:+.3f} (RMS {rms[m]:.3f})" for m in np.argsort(-rms)[:3]))
+    return ("What the lesions take away, in the nominal gait (descending drive W_C u_cb per "
+            "muscle and leg, mean and RMS [m]): " + "; ".join(parts) + ".")
 
 
 if __name__ == "__main__":

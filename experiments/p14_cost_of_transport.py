@@ -11,6 +11,7 @@ import numpy as np
 
 from sbbw_jax import analysis, report
 from sbbw_jax import body as body_
+from sbbw_jax.constants import JOINTS
 
 PAPER = 0.09
 DEFINITION = ("C_mt = sum over the analysed cycles and joints of max(tau_muscle * joint rate, "
@@ -47,7 +48,29 @@ def main(argv=None):
         f"not a gait value)",
         "verdict": verdict, "criterion": f"within 30 % of 0.09. {DEFINITION}",
         "c_mt": c, "c_mt_before_fall": pre_fall, "definition": DEFINITION,
+        "notes": [work_note(tr, m, run.params)] if c is not None and verdict != "reproduced"
+        else [],
     })
+
+
+def work_note(tr: dict, m: dict, params) -> str:
+    """Positive and negative muscle work per joint (both legs) over the analysed cycles, per
+    unit weight and distance: where C_mt comes from, and how much of it is undone."""
+    t = tr["t"]
+    i0, i1 = (int(np.searchsorted(t, x)) for x in (m["cycle_times_s"][0], m["cycle_times_s"][-1]))
+    power = tr["muscle_torque"][i0:i1] * tr["qd"][i0:i1, 3:].reshape(-1, 2, 3)  # (t, leg, joint)
+    weight = float(body_.total_mass(params.body) * params.body.gravity)
+    scale = params.config.dt / (weight * (tr["com"][i1, 0] - tr["com"][i0, 0]))
+    positive = np.maximum(power, 0).sum(axis=(0, 1)) * scale
+    negative = np.minimum(power, 0).sum(axis=(0, 1)) * scale
+    return ("Where C_mt comes from (per unit weight and distance, both legs; positive / "
+            "negative work): " + ", ".join(
+                f"{j} {pos:.3f} / {neg:.3f}" for j, pos, neg in zip(JOINTS, positive, negative))
+            + f". The {JOINTS[int(np.argmax(positive))]} does "
+            f"{positive.max() / positive.sum():.0%} of the positive work and the "
+            f"{JOINTS[int(np.argmin(negative))]} {negative.min() / negative.sum():.0%} of the "
+            f"negative, which undoes {-negative.sum() / positive.sum():.0%} of the positive: "
+            "work generated at one joint is absorbed at another within each cycle.")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ From the walking state at t_stop (3 cycles in, or half-way to the fall if the wa
 sooner), a stopping command schedule over 1 s, then 2 s of hold: the walking values blend linearly
 over T_r into the set's standing schedule (`sbbw_jax.standing`: pattern generator off, the
 standing tonic drive, long-loop gains and references), while fitted offsets of the tonic drive
-of (TA, SO, VA, GM) (up to +-0.2 m) and of x_com_ref (+-0.1 m) ramp in over the same time. The 6 numbers (T_r, 4 tonic levels, dx) are fitted by a short CMA-ES
+of (TA, SO, VA, GM) (up to +-0.2 m) and of x_com_ref (+-0.1 m) ramp in over the same time. The
+6 numbers (T_r, 4 tonic levels, dx) are fitted by a short CMA-ES
 (`cmaes.CMA`, ask/tell; each generation's population one vmapped rollout; `fit.fit_cmaes`
 cannot take a time-varying command from a mid-walk state). Cost: 10 + the time lost to the fall if
 it falls, else 10 x final COM speed^2 + mean qd^2 + 10 x trunk pitch^2 at the end.

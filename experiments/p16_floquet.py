@@ -90,7 +90,8 @@ def main(argv=None):
         "paper": "(not in the paper; a stable limit cycle implied by Fig. 9)",
         "ours": ours + f"; {valid}/{len(rows)} variants complete a stride",
         "verdict": verdict,
-        "criterion": "stable orbit: stride-map residual |P(x) - x| / |x| < 10 % and all |multipliers| < 1",
+        "criterion": "stable orbit: stride-map residual |P(x) - x| / |x| < 10 % and all "
+                     "|multipliers| < 1",
         "variants": rows,
         "kicks": response, "unkicked_stride_change": kicks["jitter"],
         "settings": {"strides": strides, "mode": "as the set (hard)" if run.args.smooth is None
