@@ -1,16 +1,21 @@
 """fitting/search_walk.py: knobs appended after the 32 of stages 1-6 keep old records' meaning."""
 
+import os
 import pathlib
+import subprocess
 import sys
 
 import jax
 import numpy as np
+import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import search_walk  # noqa: E402
 
-STAGE6 = ROOT / "fitting" / "records" / "2026-12-12-search-walk-stage6-humanlike.npy"
+RECORDS = ROOT / "fitting" / "records"
+STAGE6 = RECORDS / "2026-12-12-search-walk-stage6-humanlike.npy"
+SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
 def test_old_record_is_padded_with_start_values():
@@ -149,6 +154,21 @@ def test_slow_weight_option_reaches_the_search(monkeypatch, tmp_path):
     monkeypatch.setattr(search_walk, "export", lambda *a: None)
     search_walk.main(["--refine", str(STAGE6), "--slow-weight", "2.5", "--out", str(tmp_path)])
     assert seen["slow_weight"] == 2.5
+
+
+@pytest.mark.parametrize("name, record", [("walk", "2026-12-12-trunk-w50.npy"),
+                                          ("walk_fow", "2026-12-12-emg-fow-w5.npy")])
+def test_each_shipped_set_is_its_knob_record_exported(name, record, tmp_path):
+    """The printed structure's set (`walk`) and the extended one's (`walk_fow`) are their
+    knob records exported with the standing schedule and initiation pulse of the lesion2-init
+    search (search_walk's docstring), byte for byte: the command, in its own process (the
+    package's default float32, where this suite runs float64)."""
+    subprocess.run([sys.executable, str(ROOT / "fitting" / "search_walk.py"), "--export",
+                    str(RECORDS / record), "--start-from",
+                    str(RECORDS / "2026-12-12-lesion2-init-notshipped.json"), "--out",
+                    str(tmp_path)], check=True, capture_output=True,
+                   env={**os.environ, "JAX_ENABLE_X64": "0"})
+    assert (tmp_path / "walk.json").read_bytes() == (SHIPPED / f"{name}.json").read_bytes()
 
 
 def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
