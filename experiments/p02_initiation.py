@@ -45,10 +45,12 @@ def main(argv=None):
             f"Why not steady: from the 2nd cycle on the per-cycle speed approaches its limit "
             f"geometrically, each cycle's speed increment {ratio:.2f} times the last (median "
             f"ratio), so the gap to the steady speed closes to 10 % only after about "
-            f"{np.log(0.1) / np.log(ratio):.1f} cycles. That rate is the walking gait's own "
-            f"(its slowest mode), not the pulse's: searches of the pulse and of a launch that "
-            f"pre-loads momentum changed the third cycle's speed but not the rate "
-            f"(docs/notes/2026-12-12-calibration.md, sessions 3-4).")
+            f"{np.log(0.1) / np.log(ratio):.1f} cycles. That rate is the walking controller's "
+            f"approach from far below the steady speed, not the pulse's: searches of the pulse "
+            f"and of a launch that pre-loads momentum changed the third cycle's speed but not "
+            f"the rate (docs/notes/2026-12-12-calibration.md, sessions 3-4); nor is it the "
+            f"orbit's local contraction, as the stride map has no real multiplier near it "
+            f"(docs/notes/2026-12-12-floquet.md, session 8).")
     if m["fell"] and len(durations) < 4:
         verdict = f"not reproduced: {analysis.fell_text(m)} after {len(durations)} cycle(s)"
     elif steady:

@@ -8,7 +8,8 @@
   python docs/notes/floquet_probes.py surrogate tactile|reflex   # ... with smooth tangents
   python docs/notes/floquet_probes.py kicks         # session 6: finite kicks, float64
   python docs/notes/floquet_probes.py growth        # session 6: power-iteration estimate
-  python docs/notes/floquet_probes.py mode          # session 7: the leading eigenvector
+  python docs/notes/floquet_probes.py mode [COUNT]  # session 7: the leading eigenvector
+      (session 8: `mode 12`, the 12 largest multipliers, each with its hip x speed entry)
   python docs/notes/floquet_probes.py scan NAME F...  # session 7: one value scaled by each F
       (NAME: gk1, gk2, gb1, gb2, ia1, f2_1, xref, b_hip, b_all; e.g. `scan b_hip 0.7 1.5 2 3`; an
       argument OTHER=F scales OTHER by F first, in the nominal too: `scan gb1 1.5 gk1=1.1`)
@@ -247,17 +248,21 @@ def _jitted_stride_jvp(params, state):
     return z0, jax.jit(lambda v: jax.jvp(lambda y: fn(y)[0], (z0,), (v,))[1])
 
 
-def mode(k=30):
-    """The leading eigenvector of the whole map at section k, by block and by channel."""
+def mode(count=4, k=30):
+    """The `count` largest multipliers of the whole map at section k, each with its
+    eigenvector's hip x speed entry, and the leading eigenvector by block and by channel."""
     from scipy.sparse.linalg import LinearOperator, eigs
     s = jtu.tree_map(lambda a: a[k], section(k + 1))
     z0, jvp = _jitted_stride_jvp(PARAMS, s)
     operator = LinearOperator((z0.size, z0.size), dtype=np.float64,
                               matvec=lambda v: np.asarray(jvp(jnp.asarray(v.ravel()))))
-    values, vectors = eigs(operator, k=4, which="LM", ncv=20, tol=1e-8)
-    lead = np.argmax(np.abs(values))
-    v = np.real(vectors[:, lead]) / np.linalg.norm(np.real(vectors[:, lead]))
-    print(f"section {k}: multipliers {np.round(values[np.argsort(-np.abs(values))], 4)}")
+    values, vectors = eigs(operator, k=count, which="LM", ncv=max(20, 3 * count + 4), tol=1e-7)
+    order = np.argsort(-np.abs(values))
+    print(f"section {k}: multipliers {np.round(values[order], 4)}")
+    for i in order:
+        u = np.real(vectors[:, i]) / np.linalg.norm(np.real(vectors[:, i]))
+        print(f"  |{abs(values[i]):.3f}|: hip x speed entry {u[8]:+.3f}")
+    v = np.real(vectors[:, order[0]]) / np.linalg.norm(np.real(vectors[:, order[0]]))
     from sbbw_jax.constants import COORDINATES, JOINTS, LEGS, MUSCLES
     print("q:", dict(zip(COORDINATES[1:], np.round(v[:8], 3))))
     print("qd:", dict(zip(COORDINATES, np.round(v[8:17], 3))))
@@ -279,8 +284,8 @@ def mode(k=30):
 
 def _scaled(name: str, factor: float, params=PARAMS):
     """`params` with one value scaled: gk1 / gk2 and gb1 / gb2 (the cerebellar loops' gains and
-    rate gains), ia1 / f2_1 (the COM channel's I_a and F2), xref (x_com_ref), b_hip / b_all (b_pass of the hip muscles / of all
-    muscles)."""
+    rate gains), ia1 / f2_1 (the COM channel's I_a and F2), xref (x_com_ref), b_hip / b_all
+    (b_pass of the hip muscles / of all muscles)."""
     hip = jnp.asarray(params.muscles.moment_arms[2] != 0)
     where = {"gk1": (lambda p: p.cerebellum.gk, jnp.asarray([True, False])),
              "gk2": (lambda p: p.cerebellum.gk, jnp.asarray([False, True])),
@@ -373,7 +378,7 @@ def ritz(k=30):
 if __name__ == "__main__":
     {"differences": differences, "residual": residual, "secant": secant, "full": full,
      "surrogate": lambda: surrogate(sys.argv[2]), "kicks": kicks,
-     "growth": growth, "mode": mode,
+     "growth": growth, "mode": lambda: mode(*[int(a) for a in sys.argv[2:3]]),
      "scan": lambda: scan(sys.argv[2], [float(f) for f in sys.argv[3:] if "=" not in f],
                           [(a.split("=")[0], float(a.split("=")[1])) for a in sys.argv[3:]
                            if "=" in a]),
