@@ -19,23 +19,27 @@ POPULATION = 16
 
 
 def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib.Path, *,
-        population: int = POPULATION, n_free: int | None = None, start_competes: bool = True,
+        population: int = POPULATION, free=None, start_competes: bool = True,
         diagnostic: str | None = None, save_mean: bool = False) -> np.ndarray:
     """Minimize `evaluate` from unit-cube point `mean`; returns the best point seen.
 
     `evaluate` maps points (n, d) to costs (n,), or with `diagnostic` to (costs, values) whose
-    value for the generation's best is logged under that name. Only the first `n_free`
-    coordinates are searched (default: all); the rest stay at `mean`'s. `start_competes`: the
+    value for the generation's best is logged under that name. Only the coordinates at the
+    indices `free` are searched (default: all); the rest stay at `mean`'s. `start_competes`: the
     start itself is evaluated first (a batch of copies: no second compilation) and returned if
     nothing beats it. The best point goes to `path`, the cost history (per generation: wall
     time, best so far, the generation's best) to `path` with suffix `.history.json` and, with
     `save_mean`, the CMA-ES mean to suffix `.mean.npy`.
     """
     path, mean = pathlib.Path(path), np.asarray(mean, dtype=float)
-    n_free = len(mean) if n_free is None else n_free
-    fixed = mean[n_free:]
-    cma = CMA(mean=np.clip(mean[:n_free], 0.01, 0.99), sigma=sigma, seed=seed,
-              bounds=np.array([[0.0, 1.0]] * n_free), population_size=population)
+    free = np.arange(len(mean)) if free is None else np.asarray(free, dtype=int)
+    cma = CMA(mean=np.clip(mean[free], 0.01, 0.99), sigma=sigma, seed=seed,
+              bounds=np.array([[0.0, 1.0]] * free.size), population_size=population)
+
+    def point(x):  # `mean` with the searched coordinates set to x
+        full = mean.copy()
+        full[free] = x
+        return full
 
     def costs(xs):
         out = evaluate(jnp.asarray(xs))
@@ -49,9 +53,9 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
         best = (float(cost[0]) if cost[0] < 1e3 else np.inf, mean)
         np.save(path, mean)
     for g in range(generations):
-        xs = np.stack([np.concatenate([cma.ask(), fixed]) for _ in range(population)])
+        xs = np.stack([point(cma.ask()) for _ in range(population)])
         cost, extra = costs(xs)
-        cma.tell(list(zip(xs[:, :n_free], cost)))
+        cma.tell(list(zip(xs[:, free], cost)))
         i = int(np.argmin(cost))
         if cost[i] < best[0]:
             best = (float(cost[i]), xs[i])
@@ -63,7 +67,7 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
         history.append(entry)
         path.with_suffix(".history.json").write_text(json.dumps(history))
         if save_mean:
-            np.save(path.with_suffix(".mean.npy"), np.concatenate([cma.mean, fixed]))
+            np.save(path.with_suffix(".mean.npy"), point(cma.mean))
         note = "" if diagnostic is None else f" ({diagnostic} {entry[diagnostic]:.3g})"
         print(f"{path.stem} gen {g} {entry['wall_s']:.0f} s best {best[0]:.4f}{note}",
               file=sys.stderr, flush=True)

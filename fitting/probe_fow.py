@@ -1,7 +1,8 @@
 """Probe the optional FOW swing synergy (`params.ExtensionParams`) on a parameter set.
 
 One vmapped batch of walking-start rollouts of SET with `extensions.swing_synergy` entries,
-`swing_phase` and `swing_width` set per member; per member it prints whether it falls, its
+`swing_phase` and `swing_width` set per member (and, with keys MUSCLE@PULSE such as SO@REG,
+entries of the pattern generator's synergy matrix W_PG); per member it prints whether it falls, its
 speed and P7's cycle correlations (right leg, activations averaged over the analysed cycles
 from the right heel strikes, against `costs.human_emg_reference` at the run's stance fraction),
 as `experiments/p07_emg.py` computes them. With `--profiles` it also prints the first member's
@@ -9,6 +10,7 @@ and the human curves in 5 % bins of the cycle. docs/notes/2026-12-12-emg.md.
 
 Usage:
   python fitting/probe_fow.py [--params walk] [--seconds 10] --member GM=0.1,phase=0.96 ...
+  python fitting/probe_fow.py --params walk_fow --member IP@REG=0,SO@REG=0.05 ...
 """
 
 import argparse
@@ -20,13 +22,20 @@ import numpy as np
 
 import sbbw_jax
 from sbbw_jax import analysis, costs
-from sbbw_jax.constants import MUSCLES
+from sbbw_jax.constants import MUSCLES, PULSES
 from sbbw_jax.metrics import trajectory_to_numpy
 
 
 def with_swing(params, spec: dict):
     """`params` with the swing synergy of `spec` ({muscle name: weight [m], 'phase': cycles,
-    'width': duty}); keys it lacks keep `params`' values."""
+    'width': duty}) and its W_PG entries ({'MUSCLE@PULSE': weight [m]}, e.g. 'SO@REG'); keys it
+    lacks keep `params`' values."""
+    synergy = params.pattern.synergy
+    for key, value in spec.items():
+        if "@" in key:
+            muscle, pulse = key.split("@")
+            synergy = synergy.at[MUSCLES.index(muscle), PULSES.index(pulse)].set(value)
+    params = eqx.tree_at(lambda p: p.pattern.synergy, params, synergy)
     ext = params.extensions
     w = ext.swing_synergy
     for name, value in spec.items():
@@ -70,7 +79,8 @@ def probe(params, specs: list[dict], seconds: float, positive: bool = False) -> 
         n = analysis.valid_length(tr)
         rows.append({"spec": spec, "fell_s": None if n == len(tr["t"]) else float(tr["t"][n]),
                      "speed": tr_m.get("speed_mps"), "stance": tr_m.get("stance_fraction"),
-                     "cycles": tr_m.get("cycles_analyzed"), "p7": p7_correlations(tr, tr_m, positive)})
+                     "cycles": tr_m.get("cycles_analyzed"),
+                     "p7": p7_correlations(tr, tr_m, positive)})
     return rows
 
 

@@ -137,8 +137,8 @@ def search(base, out: pathlib.Path, scale: float = 1.0):
     A (`scale` x `GENERATIONS` each); the launch stays the set's."""
     evaluate, n = evaluator(base), max(1, round(scale * GENERATIONS))
     pulse = cma_stage.run(evaluate, start_point(base), 0.3, 0, n, out / "stageA.npy",
-                          n_free=N_PULSE, diagnostic="up_fraction")
-    return cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy", n_free=N_PHASED,
+                          free=range(N_PULSE), diagnostic="up_fraction")
+    return cma_stage.run(evaluate, pulse, 0.15, 1, n, out / "stageB.npy", free=range(N_PHASED),
                          diagnostic="up_fraction")
 
 

@@ -54,12 +54,16 @@ it (W 5 and 10) were not kept either (notebook).
 nominal rollout's last strides are from repeating (log scale); two 25-generation refinements of
 the shipped knobs with W 2 and 5 (`--n-free 36`) found no set closer to a periodic orbit
 (docs/notes/2026-12-12-floquet.md, session 7).
+`--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
+`--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
+appended `W_5_0` (SO's REG entry) included, without the FOW extension.
 
 The search is chaotic: a rerun finds a gait of the same kind, not bit-identical knobs once the
 core's floating-point order changes. `fitting/fit_walk.py` is the checkpointed, resumable
 version of stages 1-2 on `sbbw_jax.fit.fit_cmaes`; `fitting/reproduce_walk.py` chains stages
 1, 2, 3 and 6, the start-up searches and the refinements after stage 6 in one command. Each
-stage writes its best knobs (`NAME.npy`) and its cost history (`NAME.history.json`: per generation, wall time, best so far and the generation's best).
+stage writes its best knobs (`NAME.npy`) and its cost history (`NAME.history.json`: per
+generation, wall time, best so far and the generation's best).
 
 Usage:
   python fitting/search_walk.py --stage1 98 --stage2 110 --out fitting/out/search
@@ -93,7 +97,7 @@ import numpy as np
 
 import sbbw_jax
 from sbbw_jax import fit, sweep
-from sbbw_jax.constants import BFS, GC, GM, IP, LOA, SO, TA, VA
+from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import cma_stage  # noqa: E402
@@ -148,6 +152,10 @@ def knobs():
     rows += [("swing_GM", 0.0, 0.4, 0.0, _knob(lambda p: p.extensions.swing_synergy, GM)),
              ("swing_phase", 0.76, 1.16, 0.96, _knob(lambda p: p.extensions.swing_phase)),
              ("swing_width", 0.06, 0.34, 0.2, _knob(lambda p: p.extensions.swing_width))]
+    # SO's entry in the regulation (REG) pulse (session 8, docs/notes/2026-12-12-emg.md): the
+    # printed W_PG drives SO in THR only, a narrow late-stance burst, where people's soleus
+    # rises through mid-stance; appended at the printed 0.
+    rows += [(f"W_{SO}_{REG}", 0.0, 0.2, 0.0, _knob(lambda p: p.pattern.synergy, (SO, REG)))]
     return rows
 
 
@@ -388,15 +396,21 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
-           robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0):
+           robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
+           hold=()):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
-    searched and the rest stay at `mean`'s values (`ORIGINAL_KNOBS`: the search space of stages
-    1-6). Also saves the final CMA-ES mean (`out` with suffix `.mean.npy`)."""
+    searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
+    not searched either; those not searched stay at `mean`'s values. Also saves the final
+    CMA-ES mean (`out` with suffix `.mean.npy`)."""
+    unknown = set(hold) - {k[0] for k in KNOBS}
+    if unknown:
+        raise ValueError(f"hold: unknown knob(s) {sorted(unknown)}")
+    free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
                                    slow_weight, orbit_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
-                         n_free=n_free, start_competes=False, save_mean=True)
+                         free=free, start_competes=False, save_mean=True)
 
 
 EXPORT_EPS = 0.3  # smoothing.eps of an exported set: smooth and hard speeds agree within 1 %
@@ -467,6 +481,9 @@ def main(argv=None):
     parser.add_argument("--n-free", type=int, metavar="N",
                         help="refinement searches only the first N knobs (36: the refinements "
                              "of the shipped set, without the FOW swing knobs)")
+    parser.add_argument("--hold", default="", metavar="NAME,...",
+                        help="refinement keeps these knobs at the start's values (e.g. "
+                             "swing_GM,swing_phase,swing_width: the printed structure)")
     parser.add_argument("--start-from", metavar="SET",
                         help="with --export: keep SET's standing schedule and initiation pulse")
     parser.add_argument("--lesion-report", nargs="+", metavar="KNOBS.npy",
@@ -488,7 +505,8 @@ def main(argv=None):
                        load_knobs(args.refine), args.sigma3, args.seed3, out / f"{args.cost}.npy",
                        lesions=args.lesions, n_free=args.n_free, robust=args.robust,
                        lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
-                       slow_weight=args.slow_weight, orbit_weight=args.orbit_weight)
+                       slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
+                       hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return
     start = to_unit([k[3] for k in KNOBS])

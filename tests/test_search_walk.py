@@ -13,6 +13,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import search_walk  # noqa: E402
 
+from sbbw_jax.constants import REG, SO  # noqa: E402
+
 RECORDS = ROOT / "fitting" / "records"
 STAGE6 = RECORDS / "2026-12-12-search-walk-stage6-humanlike.npy"
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
@@ -177,7 +179,8 @@ def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
     record = ROOT / "fitting" / "records" / "2026-12-12-trunk-w50.npy"
     assert np.load(record).shape == (36,)
     names = [k[0] for k in search_walk.KNOBS]
-    assert names[36:] == ["swing_GM", "swing_phase", "swing_width"]
+    assert names[36:39] == ["swing_GM", "swing_phase", "swing_width"]
+    assert names[39:] == [f"W_{SO}_{REG}"]
     ext = search_walk.params_at(search_walk.load_knobs(record)).extensions
     printed = search_walk.sbbw_jax.paper_params().extensions
     for field in ("swing_synergy", "swing_phase", "swing_width"):
@@ -189,7 +192,7 @@ def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
                                                                    search_walk.UPPER))
     u32 = search_walk.load_knobs(record).astype(np.float32)
     v = lo + np.clip(u32, np.float32(0), np.float32(1)) * (hi - lo)
-    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2]))
+    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2, 0.0]))
     # a point that moves the GM knob moves GM's entry only
     u = search_walk.load_knobs(record)
     u[names.index("swing_GM")] = 0.25
@@ -244,3 +247,20 @@ def test_orbit_weight_and_n_free_options_reach_the_search(monkeypatch, tmp_path)
     search_walk.main(["--refine", str(STAGE6), "--orbit-weight", "2", "--n-free", "36",
                       "--out", str(tmp_path)])
     assert seen["orbit_weight"] == 2.0 and seen["n_free"] == 36
+
+
+def test_hold_keeps_the_named_knobs_out_of_the_search(monkeypatch, tmp_path):
+    """`--hold` (with or without `--n-free`) takes the named knobs out of CMA-ES's coordinates;
+    an unknown name is refused with the name."""
+    seen = {}
+    monkeypatch.setattr(search_walk.cma_stage, "run", lambda *a, **k: seen.update(k) or a[1])
+    monkeypatch.setattr(search_walk, "export", lambda *a: None)
+    search_walk.main(["--refine", str(STAGE6), "--hold", "swing_GM,swing_phase,swing_width",
+                      "--out", str(tmp_path)])
+    names = [k[0] for k in search_walk.KNOBS]
+    assert [names[i] for i in seen["free"]] == names[:36] + names[39:]
+    search_walk.main(["--refine", str(STAGE6), "--n-free", "36", "--hold", "gk1",
+                      "--out", str(tmp_path)])
+    assert [names[i] for i in seen["free"]] == [n for n in names[:36] if n != "gk1"]
+    with pytest.raises(ValueError, match="unknown knob.*'nope'"):
+        search_walk.main(["--refine", str(STAGE6), "--hold", "nope", "--out", str(tmp_path)])
