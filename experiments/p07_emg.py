@@ -30,9 +30,7 @@ def main(argv=None):
         model = avg["mean"].T  # (9, 100)
         r = {}
         for i, name in enumerate(MUSCLES):
-            a, b = model[i] - model[i].mean(), human[i] - human[i].mean()
-            den = np.sqrt((a**2).sum() * (b**2).sum())
-            r[name] = float((a * b).sum() / den) if den > 0 else None
+            r[name] = pearson(model[i], human[i])
         for name in PAPER_BEST:
             i = MUSCLES.index(name)
             if r[name] is not None:
@@ -61,14 +59,18 @@ def main(argv=None):
     })
 
 
-def best_lag(model: np.ndarray, human: np.ndarray) -> tuple[int, float]:
-    """(shift in % of the cycle, r) of the circular shift of `model` (100,) that correlates
-    best with `human` (100,); a positive shift means the model is late."""
+def pearson(model: np.ndarray, human: np.ndarray) -> float | None:
+    """Pearson r of two curves over the cycle, None if either is constant."""
     a, b = model - model.mean(), human - human.mean()
     den = np.sqrt((a**2).sum() * (b**2).sum())
-    if den == 0:
-        return 0, float("nan")
-    rs = [float((np.roll(a, -k) * b).sum() / den) for k in range(-50, 50)]
+    return float((a * b).sum() / den) if den > 0 else None
+
+
+def best_lag(model: np.ndarray, human: np.ndarray) -> tuple[int, float]:
+    """(shift in % of the cycle, r) of the circular shift of `model` (100,) that correlates
+    best with `human` (100,); a positive shift means the model is late. Called only where
+    `pearson(model, human)` is not None."""
+    rs = [pearson(np.roll(model, -k), human) for k in range(-50, 50)]
     k = int(np.argmax(rs))
     return k - 50, rs[k]
 

@@ -22,8 +22,7 @@ def main(argv=None):
     run = report.experiment_args(__doc__, "P14", seconds=10.0, argv=argv)
     tr, m = analysis.walk(run.params, run.seconds)
     n = analysis.valid_length(tr)
-    rates = tr["qd"][:n, 3:].reshape(n, 2, 3)
-    power = np.maximum(tr["muscle_torque"][:n] * rates, 0).sum(axis=(1, 2))
+    power = np.maximum(joint_power(tr, 0, n), 0).sum(axis=(1, 2))
     fig = report.new_figure(figsize=(7, 3.5))
     ax = fig.add_subplot()
     ax.plot(tr["t"][:n], power, lw=0.8)
@@ -53,12 +52,17 @@ def main(argv=None):
     })
 
 
+def joint_power(tr: dict, start: int, stop: int) -> np.ndarray:
+    """Muscle power tau_muscle * joint rate [W] per sample, leg and joint, (stop - start, 2, 3)."""
+    return tr["muscle_torque"][start:stop] * tr["qd"][start:stop, 3:].reshape(-1, 2, 3)
+
+
 def work_note(tr: dict, m: dict, params) -> str:
     """Positive and negative muscle work per joint (both legs) over the analysed cycles, per
     unit weight and distance: where C_mt comes from, and how much of it is undone."""
     t = tr["t"]
     i0, i1 = (int(np.searchsorted(t, x)) for x in (m["cycle_times_s"][0], m["cycle_times_s"][-1]))
-    power = tr["muscle_torque"][i0:i1] * tr["qd"][i0:i1, 3:].reshape(-1, 2, 3)  # (t, leg, joint)
+    power = joint_power(tr, i0, i1)
     weight = float(body_.total_mass(params.body) * params.body.gravity)
     scale = params.config.dt / (weight * (tr["com"][i1, 0] - tr["com"][i0, 0]))
     positive = np.maximum(power, 0).sum(axis=(0, 1)) * scale
