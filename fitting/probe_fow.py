@@ -3,7 +3,7 @@
 One vmapped batch of walking-start rollouts of SET with `extensions.swing_synergy` entries,
 `swing_phase` and `swing_width` set per member (and, with keys MUSCLE@PULSE such as SO@REG,
 entries of the pattern generator's synergy matrix W_PG); per member it prints whether it falls, its
-speed and P7's cycle correlations (right leg, activations averaged over the analysed cycles
+speed, the fraction of landings with a foot slap (P5) and P7's cycle correlations (right leg, activations averaged over the analysed cycles
 from the right heel strikes, against `costs.human_emg_reference` at the run's stance fraction),
 as `experiments/p07_emg.py` computes them. With `--profiles` it also prints the first member's
 and the human curves in 5 % bins of the cycle. docs/notes/2026-12-12-emg.md.
@@ -80,6 +80,7 @@ def probe(params, specs: list[dict], seconds: float, positive: bool = False) -> 
         rows.append({"spec": spec, "fell_s": None if n == len(tr["t"]) else float(tr["t"][n]),
                      "speed": tr_m.get("speed_mps"), "stance": tr_m.get("stance_fraction"),
                      "cycles": tr_m.get("cycles_analyzed"),
+                     "foot_slap": (tr_m.get("pathological_measures") or {}).get("foot_slap"),
                      "p7": p7_correlations(tr, tr_m, positive)})
     return rows
 
@@ -108,7 +109,8 @@ def main(argv=None):
     for row in rows:
         r = row["p7"]["r"] if row["p7"] else {}
         print(row["spec"], "fell", row["fell_s"], "speed", analysis.fmt(row["speed"]),
-              "stance", analysis.fmt(row["stance"]), "cycles", row["cycles"], "|",
+              "stance", analysis.fmt(row["stance"]), "cycles", row["cycles"],
+              "slap", analysis.fmt(row["foot_slap"]), "|",
               " ".join(f"{k} {v:.2f}" for k, v in r.items()), flush=True)
     if args.profiles and rows[0]["p7"]:
         np.set_printoptions(precision=2, linewidth=200, suppress=True)

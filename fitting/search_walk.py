@@ -54,6 +54,9 @@ it (W 5 and 10) were not kept either (notebook).
 nominal rollout's last strides are from repeating (log scale); two 25-generation refinements of
 the shipped knobs with W 2 and 5 (`--n-free 36`) found no set closer to a periodic orbit
 (docs/notes/2026-12-12-floquet.md, session 7).
+`--lyapunov-weight W` (session 9, issue 4's acceptance 3) adds W x `lyapunov_term`: the walk's
+tangent growth a stride (`floquet.tangent_growth`, its largest Lyapunov multiplier) past 0.9;
+with it the knob `f2_com` (the COM channel's F2), appended at the printed 0.6.
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
@@ -96,7 +99,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import fit, sweep
+from sbbw_jax import fit, floquet, sweep
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
@@ -156,6 +159,10 @@ def knobs():
     # printed W_PG drives SO in THR only, a narrow late-stance burst, where people's soleus
     # rises through mid-stance; appended at the printed 0.
     rows += [(f"W_{SO}_{REG}", 0.0, 0.2, 0.0, _knob(lambda p: p.pattern.synergy, (SO, REG)))]
+    # The COM channel's F2 (session 9, docs/notes/2026-12-12-floquet.md): with gk1 it moves the
+    # leading multiplier across 1 (session 7, hypothesis E); appended at the printed 0.6, the
+    # middle of its range, so old records export unchanged.
+    rows += [("f2_com", 0.2, 1.0, 0.6, _knob(lambda p: p.cerebellum.f2, 0))]
     return rows
 
 
@@ -321,8 +328,24 @@ def orbit_term(traj, params):
     return jnp.where(traj.status[-1] == 0, term, ORBIT_FALLEN)
 
 
+LYAPUNOV_START, LYAPUNOV_STRIDES, LYAPUNOV_DISCARD = 8, 20, 4  # `floquet.tangent_growth`'s
+LYAPUNOV_TARGET = 0.9  # `lyapunov_term`'s hinge: a tangent growth a stride below this is enough
+LYAPUNOV_FALLEN = 2.0  # `lyapunov_term` of a walk that is down by the end of its tangent strides
+
+
+def lyapunov_term(params):
+    """`--lyapunov-weight`'s term: relu(log(`floquet.tangent_growth` / `LYAPUNOV_TARGET`)) of the
+    walk from its walking start (sections `LYAPUNOV_START` to `LYAPUNOV_START` +
+    `LYAPUNOV_STRIDES`), `LYAPUNOV_FALLEN` if it falls. The shipped set's is about 1.1 (float32:
+    log(1.1 / 0.9) = 0.2); issue 4's acceptance 3 asks for every multiplier inside 1."""
+    growth, status = floquet.tangent_growth(params, floquet.stride_steps(START), LYAPUNOV_START,
+                                            LYAPUNOV_STRIDES, LYAPUNOV_DISCARD)
+    term = jax.nn.relu(jnp.log(growth / LYAPUNOV_TARGET))
+    return jnp.where(status == 0, jnp.nan_to_num(term, nan=LYAPUNOV_FALLEN), LYAPUNOV_FALLEN)
+
+
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
-                  pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0):
+                  pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -338,12 +361,14 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         pitch = float(pitch_term(traj))
         slow = float(slow_term(slow_up))
         orbit = float(orbit_term(traj, p))
+        lyapunov = float(jax.jit(lyapunov_term)(p)) if lyapunov_weight else None
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
-                     "pitch_term": pitch, "orbit_term": orbit,
+                     "pitch_term": pitch, "orbit_term": orbit, "lyapunov_term": lyapunov,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
                      "slow_term": slow,
                      "total": base + lesion_weight * term + pitch_weight * pitch
-                     + slow_weight * slow + orbit_weight * orbit,
+                     + slow_weight * slow + orbit_weight * orbit
+                     + (lyapunov_weight * lyapunov if lyapunov_weight else 0.0),
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
@@ -356,7 +381,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
-              slow_weight=0.0, orbit_weight=0.0):
+              slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -368,7 +393,9 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     9 deg). With `slow_weight` W > 0, plus W x `slow_term`: the fraction of `VARIANT_SECONDS`
     the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10). With
     `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
-    strides are from repeating)."""
+    strides are from repeating). With `lyapunov_weight` W > 0, plus W x `lyapunov_term` (the
+    walk's tangent growth a stride past 0.9), members one after another (`jax.lax.map`: the
+    tangent loop is compiled as one function only outside `vmap`)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -392,12 +419,15 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
         if orbit_weight:
             total = total + orbit_weight * orbit_term(traj, p)
         return total
-    return jax.jit(jax.vmap(one))
+    if not lyapunov_weight:
+        return jax.jit(jax.vmap(one))
+    return jax.jit(lambda us: jax.vmap(one)(us) + lyapunov_weight * jax.lax.map(
+        lambda u: lyapunov_term(params_at(u)), us))
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
            robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
-           hold=()):
+           lyapunov_weight=0.0, hold=()):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
@@ -408,7 +438,7 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_
         raise ValueError(f"hold: unknown knob(s) {sorted(unknown)}")
     free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
-                                   slow_weight, orbit_weight),
+                                   slow_weight, orbit_weight, lyapunov_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          free=free, start_competes=False, save_mean=True)
 
@@ -478,6 +508,9 @@ def main(argv=None):
     parser.add_argument("--orbit-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(log10(the last 10 stride-to-stride "
                              "state differences' mean / 1e-3)) of the nominal rollout")
+    parser.add_argument("--lyapunov-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x relu(log(the walk's tangent growth a "
+                             "stride / 0.9)), floquet.tangent_growth over 20 strides")
     parser.add_argument("--n-free", type=int, metavar="N",
                         help="refinement searches only the first N knobs (36: the refinements "
                              "of the shipped set, without the FOW swing knobs)")
@@ -493,7 +526,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
-                      args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight)
+                      args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,
+                      args.lyapunov_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -506,6 +540,7 @@ def main(argv=None):
                        lesions=args.lesions, n_free=args.n_free, robust=args.robust,
                        lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
                        slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
+                       lyapunov_weight=args.lyapunov_weight,
                        hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return

@@ -7,6 +7,7 @@ the argument); as `width -> 0` both converge to the hard versions, which are use
 `hard=True`.
 """
 
+import contextlib
 import functools
 import string
 
@@ -87,9 +88,34 @@ def einsum(subscripts: str, *operands):
     where the product and sum fuse with their neighbours, and a dot keeps XLA from compiling a
     rollout's loop as one function. In XLA's default runtime a vmapped batch runs the dot
     faster than the batched reduction (docs/notes/performance.md, v4, v11). Derivatives are
-    `jnp.einsum`'s. Equal to `jnp.einsum` up to roundoff (the order of summation).
+    `jnp.einsum`'s (products and sums in `forward_mode_tangents`). Equal to `jnp.einsum` up to
+    roundoff (the order of summation).
     """
     return _einsum(subscripts.replace(" ", ""))(*operands)
+
+
+_forward_mode = False  # read while a tangent rule is traced: `forward_mode_tangents`
+
+
+@contextlib.contextmanager
+def forward_mode_tangents():
+    """Trace forward-mode derivatives (`jax.jvp`, `jax.jacfwd`) inside this context: the
+    einsums' tangents are then products and sums too, so a tangent rollout has no dot and XLA
+    compiles its loop as one function (one stride's JVP, float64: 83 ms against 278 ms,
+    docs/notes/performance.md, session 9).
+
+    The switch acts when the rule is traced, so enter it inside the jitted function. Keep
+    reverse mode out of it: the transposed products and sums run slower than dots in XLA's
+    default runtime, where the backward loop stays (2 s gradient 3.7 s against 2.4 s). The
+    values are the same up to roundoff (the order of summation), the primal's too (the step's
+    own force Jacobians are JVPs).
+    """
+    global _forward_mode
+    previous, _forward_mode = _forward_mode, True
+    try:
+        yield
+    finally:
+        _forward_mode = previous
 
 
 def _product_and_sum(subscripts, *operands):
@@ -137,8 +163,9 @@ def _einsum(subscripts):
                 # loop (a dot there keeps that loop from being compiled as one function).
                 others = [j for j in range(len(primals)) if j != i]
                 spec = ",".join([inputs[i]] + [inputs[j] for j in others]) + "->" + output
-                tangent = tangent + jnp.einsum(spec, t, *[primals[j] for j in others],
-                                               optimize=False)
+                operands = [t, *[primals[j] for j in others]]
+                tangent = tangent + (_product_and_sum(spec, *operands) if _forward_mode
+                                     else jnp.einsum(spec, *operands, optimize=False))
         return out, tangent
 
     return contract

@@ -23,6 +23,11 @@ under a small enough perturbation), so these are the discrete map's multipliers;
 perturbation does by moving a switch by whole steps is not in them
 (docs/notes/2026-12-12-floquet.md).
 
+The tangent products are traced in `_numerics.forward_mode_tangents`, which compiles their loop
+as one function (a stride's JVP at 1.9x the forward stride). `tangent_growth` carries one
+tangent along the walk itself instead of around a section: the largest Lyapunov multiplier a
+stride, cheap and traceable enough for a search's cost.
+
 When a rollout falls before completing a stride there is no periodic orbit: `model_floquet`
 then returns the finite-time Jacobian of the map from t = 0 over 90 % of the time to the fall,
 flagged `valid=False` (its spectral radius measures how perturbations grow before the fall; it
@@ -36,6 +41,7 @@ import jax.tree_util as jtu
 import numpy as np
 from scipy.sparse.linalg import ArpackError, LinearOperator, eigs
 
+from . import _numerics as nx
 from .constants import STATUS_INVALID, STATUS_OK
 from .delays import DelayLine
 from .dynamics import ContinuousState
@@ -59,10 +65,12 @@ def multipliers(map_fn, x0, jvp_fn=None, k: int = N_MULTIPLIERS) -> np.ndarray:
     x0 = jnp.asarray(x0)
     size = x0.shape[0]
     if size <= DENSE_MAX:
-        return sort_eigenvalues(np.linalg.eigvals(np.asarray(jax.jacfwd(map_fn)(x0))))
+        with nx.forward_mode_tangents():
+            return sort_eigenvalues(np.linalg.eigvals(np.asarray(jax.jacfwd(map_fn)(x0))))
     if jvp_fn is None:
         def jvp_fn(v):
-            return jax.jvp(map_fn, (x0,), (v,))[1]
+            with nx.forward_mode_tangents():
+                return jax.jvp(map_fn, (x0,), (v,))[1]
 
     def matvec(v):
         return np.asarray(jvp_fn(jnp.asarray(v.ravel(), x0.dtype)), np.float64)
@@ -162,8 +170,9 @@ def _sections(params: ModelParams, n: int, strides: int):
 @eqx.filter_jit
 def _stride_jvp(params: ModelParams, state: ModelState, n: int, horizon, v):
     """dP/dz v at `state`'s section vector (one member)."""
-    return jax.jvp(lambda z: stride_map(params, state, n, horizon)(z)[0],
-                   (section_vector(state),), (v,))[1]
+    with nx.forward_mode_tangents():  # the tangent loop compiled as one function
+        return jax.jvp(lambda z: stride_map(params, state, n, horizon)(z)[0],
+                       (section_vector(state),), (v,))[1]
 
 
 def _member_multipliers(params: ModelParams, state: ModelState, n: int, horizon):
@@ -300,3 +309,50 @@ def orbit_response(params: ModelParams, section: int = 12, strides: int = 12,
             "fell": np.asarray(status)[1:].reshape(len(amplitudes), directions) != STATUS_OK,
             "jitter": jitter,
             "section_time_s": section * n * params.config.dt}
+
+
+def tangent_growth(params: ModelParams, n_steps: int, start: int = 10, strides: int = 24,
+                   discard: int = 4, seed: int = 0):
+    """The walk's tangent growth a stride: its largest Lyapunov multiplier, traceable.
+
+    From section `start` of the walking start (t = start T), a random unit tangent of the whole
+    section vector is carried `strides` strides by `jax.jvp` along the walk itself, rescaled to
+    unit length after each stride; returns (exp of the mean log growth over the strides after
+    the first `discard`, which turn it towards the leading direction; the end `status`). On a
+    periodic orbit this tends to the largest |Floquet multiplier|; on the shipped set's
+    near-periodic attractor, whose one-stride multipliers wander with the section, it averages
+    them (float64 and float32 within 0.03 of each other on four sets of session 7's gk_COM /
+    F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1: infinitesimally close
+    walks converge (a switch that moves by a step is not in it). `n_steps`
+    (static) is `stride_steps(params)`; costs `start` strides and `strides` tangent strides,
+    whose loops are compiled as one function (`forward_mode_tangents`); run a population
+    through `jax.lax.map`, not `vmap` (a vmapped tangent loop is not, and ran 4x slower).
+    """
+    state = advance(params, mark_invalid(params, initial_state(params, "walking")),
+                    start * n_steps)
+
+    def walk(s, z):
+        s2 = advance(params, state_from_section(s, z), n_steps)
+        return section_vector(s2), s2
+    z = section_vector(state)
+    v = jax.random.normal(jax.random.PRNGKey(seed), z.shape, z.dtype)
+    growth, end = mean_growth(walk, state, z, v, strides, discard)
+    return growth, end.status
+
+
+def mean_growth(walk, carry, z, v, strides: int, discard: int):
+    """Power iteration along a trajectory: `walk(carry, z) -> (z', carry')` is one stride from
+    section vector z (carry: what else the stride needs, taken from its own end); the tangent
+    v is carried `strides` strides by `jax.jvp` and rescaled to unit length after each.
+    Returns (exp of the mean log growth after the first `discard` strides, the final carry).
+    For a linear map z -> A z this tends to A's spectral radius."""
+    def body(state, _):
+        carry, z, v = state
+        with nx.forward_mode_tangents():
+            z2, dz, carry2 = jax.jvp(lambda y: walk(carry, y), (z,), (v,), has_aux=True)
+        norm = jnp.linalg.norm(dz)
+        return (carry2, z2, dz / norm), jnp.log(norm)
+
+    (end, _, _), logs = jax.lax.scan(body, (carry, z, v / jnp.linalg.norm(v)), None,
+                                     length=strides)
+    return jnp.exp(jnp.mean(logs[discard:])), end

@@ -139,6 +139,22 @@ def test_arnoldi_multipliers_match_the_dense_ones():
     np.testing.assert_allclose(np.abs(lam[:3]), np.abs(dense[:3]), rtol=1e-4)
 
 
+def test_mean_growth_of_a_linear_stride_map_is_its_spectral_radius():
+    """The power iteration behind `floquet.tangent_growth`: a map z -> A z whose leading
+    eigenvalue 0.7 is real and separated (the next 0.3), a carry counting strides."""
+    rng = np.random.default_rng(4)
+    basis = np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    a = jnp.asarray(basis @ np.diag([0.7, -0.3, 0.2, 0.1, 0.05, 0.0]) @ basis.T)
+    growth, count = floquet.mean_growth(lambda c, z: (a @ z, c + 1), 0, jnp.ones(6),
+                                        jnp.asarray(rng.normal(size=6)), 30, 10)
+    assert count == 30
+    np.testing.assert_allclose(float(growth), 0.7, rtol=1e-6)
+    # an expanding leading direction grows past 1
+    b = a + 0.5 * jnp.asarray(np.outer(basis[:, 0], basis[:, 0]))
+    assert np.isclose(float(floquet.mean_growth(lambda c, z: (b @ z, c), 0, jnp.ones(6),
+                                                jnp.ones(6), 30, 10)[0]), 1.2, rtol=1e-6)
+
+
 def test_plausible_cycles_discards_bounces():
     import sbbw_jax
     p = sbbw_jax.paper_params()

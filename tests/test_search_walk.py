@@ -158,6 +158,25 @@ def test_slow_weight_option_reaches_the_search(monkeypatch, tmp_path):
     assert seen["slow_weight"] == 2.5
 
 
+def test_lyapunov_weight_adds_w_times_the_term_member_by_member(monkeypatch, tmp_path):
+    """`--lyapunov-weight W`: the cost + W x `lyapunov_term` of each member, and the option
+    reaches the refinement."""
+    monkeypatch.setattr(search_walk.sbbw_jax, "simulate",
+                        lambda p, state, seconds: jax.numpy.zeros(()))  # no rollout
+    monkeypatch.setattr(search_walk, "lyapunov_term",
+                        lambda p: p.cerebellum.gk[0] * 0 + jax.numpy.asarray(0.25))
+    cost = lambda traj, p, targets: jax.numpy.asarray(-3.0)  # noqa: E731
+    u = jax.numpy.stack([search_walk.load_knobs(STAGE6)] * 2)
+    out = np.asarray(search_walk.evaluator(30.0, cost, lyapunov_weight=4.0)(u))
+    np.testing.assert_allclose(out, [-2.0, -2.0])
+    seen = {}
+    monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
+    monkeypatch.setattr(search_walk, "export", lambda *a: None)
+    search_walk.main(["--refine", str(STAGE6), "--lyapunov-weight", "20", "--out",
+                      str(tmp_path)])
+    assert seen["lyapunov_weight"] == 20.0
+
+
 @pytest.mark.parametrize("name, record", [("walk", "2026-12-12-trunk-w50.npy"),
                                           ("walk_fow", "2026-12-12-emg-fow-w5.npy")])
 def test_each_shipped_set_is_its_knob_record_exported(name, record, tmp_path):
@@ -174,13 +193,14 @@ def test_each_shipped_set_is_its_knob_record_exported(name, record, tmp_path):
 
 
 def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
-    """The FOW swing-synergy knobs (appended last) pad a 36-knob record with the printed
-    extension values exactly: weights 0, centre 0.96, width 0.2 (`paper_params()`'s)."""
+    """The knobs appended after the 36 (FOW swing synergy, SO's REG entry, the COM channel's
+    F2) pad a 36-knob record with the printed values exactly: weights 0, centre 0.96, width
+    0.2, F2 0.6 (`paper_params()`'s)."""
     record = ROOT / "fitting" / "records" / "2026-12-12-trunk-w50.npy"
     assert np.load(record).shape == (36,)
     names = [k[0] for k in search_walk.KNOBS]
     assert names[36:39] == ["swing_GM", "swing_phase", "swing_width"]
-    assert names[39:] == [f"W_{SO}_{REG}"]
+    assert names[39:] == [f"W_{SO}_{REG}", "f2_com"]
     ext = search_walk.params_at(search_walk.load_knobs(record)).extensions
     printed = search_walk.sbbw_jax.paper_params().extensions
     for field in ("swing_synergy", "swing_phase", "swing_width"):
@@ -192,7 +212,7 @@ def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
                                                                    search_walk.UPPER))
     u32 = search_walk.load_knobs(record).astype(np.float32)
     v = lo + np.clip(u32, np.float32(0), np.float32(1)) * (hi - lo)
-    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2, 0.0]))
+    np.testing.assert_array_equal(v[36:], np.float32([0.0, 0.96, 0.2, 0.0, 0.6]))
     # a point that moves the GM knob moves GM's entry only
     u = search_walk.load_knobs(record)
     u[names.index("swing_GM")] = 0.25
