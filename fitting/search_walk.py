@@ -56,7 +56,9 @@ the shipped knobs with W 2 and 5 (`--n-free 36`) found no set closer to a period
 (docs/notes/2026-12-12-floquet.md, session 7).
 `--lyapunov-weight W` (session 9, issue 4's acceptance 3) adds W x `lyapunov_term`: the walk's
 tangent growth a stride (`floquet.tangent_growth`, its largest Lyapunov multiplier) past 0.9;
-with it the knob `f2_com` (the COM channel's F2), appended at the printed 0.6.
+with it the knob `f2_com` (the COM channel's F2), appended at the printed 0.6. Two refinements
+with W 20 (one also `--orbit-weight 2`) brought the growth to 0.83-0.99 and F1 to 0.88 but lost
+stride regularity and P2: 15 of 28 each, not shipped (docs/notes/2026-12-12-floquet.md, session 9).
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
