@@ -3,9 +3,10 @@
 One vmapped batch of walking-start rollouts of SET with `extensions.swing_synergy` entries,
 `swing_phase` and `swing_width` set per member (and, with keys MUSCLE@PULSE such as SO@REG,
 entries of the pattern generator's synergy matrix W_PG); per member it prints whether it falls, its
-speed, the fraction of landings with a foot slap (P5) and P7's cycle correlations (right leg, activations averaged over the analysed cycles
-from the right heel strikes, against `costs.human_emg_reference` at the run's stance fraction),
-as `experiments/p07_emg.py` computes them. With `--profiles` it also prints the first member's
+speed, the fraction of landings with a foot slap (P5) and P7's cycle correlations (right leg,
+activations averaged over the analysed cycles from the right heel strikes, against
+`costs.human_emg_reference` at the run's stance fraction), as `experiments/p07_emg.py` computes
+them. With `--profiles` it also prints the first member's
 and the human curves in 5 % bins of the cycle. docs/notes/2026-12-12-emg.md.
 
 Usage:
