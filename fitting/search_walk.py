@@ -101,7 +101,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import fit, floquet, sweep
+from sbbw_jax import costs, fit, floquet, sweep
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
@@ -330,6 +330,22 @@ def orbit_term(traj, params):
     return jnp.where(traj.status[-1] == 0, term, ORBIT_FALLEN)
 
 
+REGULARITY_STRIDES = 5  # `regularity_term` measures the last this many periods, as point 1 does
+REGULARITY_MARGIN_DEG = 0.5  # `regularity_term`'s hinge, half point 1's 1 deg bound
+REGULARITY_FALLEN_DEG = 5.0  # `regularity_term` of a rollout that is down at its end
+
+
+def regularity_term(traj, params):
+    """`--regularity-weight`'s term [deg]: relu(the joint angles' RMS change over one period in
+    the last `REGULARITY_STRIDES` periods - `REGULARITY_MARGIN_DEG`), `REGULARITY_FALLEN_DEG` if
+    the rollout is down at its end. Unlike `humanlike`'s squared regularity (0.002 at 1.9 deg)
+    it is not small against the cost's other terms at the stride changes that matter (1 deg)."""
+    t_start = traj.t[-1] - REGULARITY_STRIDES / params.pattern.frequency
+    rms = jnp.rad2deg(jnp.sqrt(costs.stride_change_squared(traj, params, t_start)))
+    term = jax.nn.relu(rms - REGULARITY_MARGIN_DEG)
+    return jnp.where(traj.status[-1] == 0, term, REGULARITY_FALLEN_DEG)
+
+
 LYAPUNOV_START, LYAPUNOV_STRIDES, LYAPUNOV_DISCARD = 8, 20, 4  # `floquet.tangent_growth`'s
 LYAPUNOV_TARGET = 0.9  # `lyapunov_term`'s hinge: a tangent growth a stride below this is enough
 LYAPUNOV_FALLEN = 2.0  # `lyapunov_term` of a walk that is down by the end of its tangent strides
@@ -347,7 +363,8 @@ def lyapunov_term(params):
 
 
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
-                  pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0):
+                  pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0,
+                  regularity_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -363,13 +380,16 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         pitch = float(pitch_term(traj))
         slow = float(slow_term(slow_up))
         orbit = float(orbit_term(traj, p))
+        regularity = float(regularity_term(traj, p))
         lyapunov = float(jax.jit(lyapunov_term)(p)) if lyapunov_weight else None
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
                      "pitch_term": pitch, "orbit_term": orbit, "lyapunov_term": lyapunov,
+                     "regularity_term": regularity,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
                      "slow_term": slow,
                      "total": base + lesion_weight * term + pitch_weight * pitch
                      + slow_weight * slow + orbit_weight * orbit
+                     + regularity_weight * regularity
                      + (lyapunov_weight * lyapunov if lyapunov_weight else 0.0),
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
@@ -383,7 +403,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
-              slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0):
+              slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0, regularity_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -395,7 +415,8 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     9 deg). With `slow_weight` W > 0, plus W x `slow_term`: the fraction of `VARIANT_SECONDS`
     the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10). With
     `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
-    strides are from repeating). With `lyapunov_weight` W > 0, plus W x `lyapunov_term` (the
+    strides are from repeating). With `regularity_weight` W > 0, plus W x `regularity_term` of
+    the nominal rollout (its joint angles' stride change past 0.5 deg). With `lyapunov_weight` W > 0, plus W x `lyapunov_term` (the
     walk's tangent growth a stride past 0.9), members one after another (`jax.lax.map`: the
     tangent loop is compiled as one function only outside `vmap`)."""
     def rollout_cost(p):
@@ -420,6 +441,8 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
             total = total + slow_weight * slow_term(slow_outcome(p)[1])
         if orbit_weight:
             total = total + orbit_weight * orbit_term(traj, p)
+        if regularity_weight:
+            total = total + regularity_weight * regularity_term(traj, p)
         return total
     if not lyapunov_weight:
         return jax.jit(jax.vmap(one))
@@ -429,7 +452,7 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
            robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
-           lyapunov_weight=0.0, hold=()):
+           lyapunov_weight=0.0, regularity_weight=0.0, hold=()):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
@@ -440,7 +463,8 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_
         raise ValueError(f"hold: unknown knob(s) {sorted(unknown)}")
     free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
-                                   slow_weight, orbit_weight, lyapunov_weight),
+                                   slow_weight, orbit_weight, lyapunov_weight,
+                                   regularity_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          free=free, start_competes=False, save_mean=True)
 
@@ -513,6 +537,9 @@ def main(argv=None):
     parser.add_argument("--lyapunov-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(log(the walk's tangent growth a "
                              "stride / 0.9)), floquet.tangent_growth over 20 strides")
+    parser.add_argument("--regularity-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x relu(the joint angles' RMS change a period "
+                             "over the last 5 periods - 0.5 deg) [deg] of the nominal rollout")
     parser.add_argument("--n-free", type=int, metavar="N",
                         help="refinement searches only the first N knobs (36: the refinements "
                              "of the shipped set, without the FOW swing knobs)")
@@ -529,7 +556,7 @@ def main(argv=None):
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
                       args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,
-                      args.lyapunov_weight)
+                      args.lyapunov_weight, args.regularity_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -543,6 +570,7 @@ def main(argv=None):
                        lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
                        slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
                        lyapunov_weight=args.lyapunov_weight,
+                       regularity_weight=args.regularity_weight,
                        hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return

@@ -308,18 +308,24 @@ def staying_up_cost(trajectory, params: ModelParams, targets: Targets):
                     + jax.nn.softplus((-pitch - p_warn) / targets.pitch_scale))
 
 
-def regularity_cost(trajectory, params: ModelParams, targets: Targets):
-    """Limit-cycle regularity [rad^2]: mean over pairs (t, t + T), T = 1 / f_PG, with t + T in the
-    late window, of the squared difference of the joint angles q[3:] (mean over the 6 joints).
-    q(t + T) is linearly interpolated in time, so the term is differentiable in f_PG. It is 0
-    when the horizon holds no such pair (horizon shorter than about T / (1 - late_start))."""
+def stride_change_squared(trajectory, params: ModelParams, t_start):
+    """Mean squared joint-angle change over one period [rad^2]: the mean over pairs (t, t + T),
+    T = 1 / f_PG, with t + T in [`t_start` [s], the end], of (q[3:](t + T) - q[3:](t))^2 (mean
+    over the 6 joints). q(t + T) is linearly interpolated in time, so the term is differentiable
+    in f_PG. It is 0 when the window holds no such pair."""
     t, q = trajectory.t, trajectory.q[:, 3:]
     period = 1.0 / params.pattern.frequency
-    t_start = t[int(targets.late_start * t.shape[0])]
     ahead = jax.vmap(lambda column: jnp.interp(t + period, t, column), in_axes=1,
                      out_axes=1)(q)
     valid = ((t + period >= t_start) & (t + period <= t[-1])).astype(q.dtype)
     return _weighted_mean(jnp.mean((ahead - q) ** 2, axis=1), valid)
+
+
+def regularity_cost(trajectory, params: ModelParams, targets: Targets):
+    """Limit-cycle regularity [rad^2]: `stride_change_squared` over the late window. It is 0
+    when the horizon holds no pair (horizon shorter than about T / (1 - late_start))."""
+    t_start = trajectory.t[int(targets.late_start * trajectory.t.shape[0])]
+    return stride_change_squared(trajectory, params, t_start)
 
 
 def emg_correlations(trajectory, params: ModelParams, targets: Targets) -> Float[Array, "2 9"]:

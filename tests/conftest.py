@@ -1,10 +1,40 @@
-"""Strict, float64 test environment shared by every test module."""
+"""Strict, float64 test environment shared by every test module.
+
+Compiled executables are cached on disk for the session (JAX's persistent compilation cache,
+in a fresh temporary folder unless JAX_COMPILATION_CACHE_DIR is set): tests and the scripts they
+run in subprocesses build the same rollouts through different jitted wrappers, and XLA then
+compiles each only once. The folder is removed at the end of the session."""
+
+import os
+import shutil
+import tempfile
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
 import pytest  # noqa: E402
+
+_OWN_CACHE = "JAX_COMPILATION_CACHE_DIR" not in os.environ
+if _OWN_CACHE:  # inherited by the subprocesses the tests start
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = tempfile.mkdtemp(prefix="sbbw-jax-cache-")
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.5")
+jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+jax.config.update("jax_persistent_cache_min_compile_time_secs",
+                  float(os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"]))
+
+
+def pytest_collection_modifyitems(items):
+    """Modules with a slow test first (stable otherwise), so that pytest-xdist starts its
+    longest work units first and the two workers finish together."""
+    slow_modules = {item.module.__name__ for item in items
+                    if item.get_closest_marker("slow") is not None}
+    items.sort(key=lambda item: item.module.__name__ not in slow_modules)
+
+
+def pytest_unconfigure(config):
+    if _OWN_CACHE:
+        shutil.rmtree(os.environ["JAX_COMPILATION_CACHE_DIR"], ignore_errors=True)
 
 import sbbw_jax  # noqa: E402
 

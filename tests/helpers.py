@@ -6,6 +6,9 @@ import subprocess
 import sys
 import time
 
+import json
+import pathlib
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -49,3 +52,30 @@ def sigkill_after_checkpoint(script: str, folder, step: int, timeout_s: float = 
         proc.stderr.close()
     assert proc.returncode == -signal.SIGKILL
     return CheckpointManager(folder).steps()
+
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+# `run_all.py --quick` in two halves of about equal time, one a test module, so that two
+# pytest-xdist workers (pyproject's addopts) run them side by side.
+WALKING_RESULTS = [f"P{i}" for i in range(1, 10)] + ["P12", "F1"]
+PERTURBATION_RESULTS = ["P10", "P11", "P13", "P14", "P15"]
+
+
+def run_all_quick(ids: list[str], tmp_path) -> None:
+    """Run `experiments/run_all.py --quick --only IDS` in a subprocess and check that it showed
+    its progress bar, wrote each id's result.json (no script raised) and a REPORT.md with each
+    id's row and the parameter set."""
+    out, report = tmp_path / "out", tmp_path / "REPORT.md"
+    proc = subprocess.run([sys.executable, str(ROOT / "experiments" / "run_all.py"), "--quick",
+                           "--only", ",".join(ids), "--out", str(out), "--report", str(report)],
+                          capture_output=True, text=True, timeout=900, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "run_all [" in proc.stderr  # the progress bar
+    text = report.read_text()
+    for exp_id in ids:
+        data = json.loads((out / exp_id / "result.json").read_text())
+        assert data["id"] == exp_id
+        assert {"paper", "ours", "verdict", "params", "versions"} <= set(data)
+        assert not data["verdict"].startswith("error"), data
+        assert f"| {exp_id} |" in text
+    assert "Parameter set:" in text

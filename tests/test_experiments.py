@@ -1,33 +1,23 @@
-"""End to end: `experiments/run_all.py --quick` writes every result.json and REPORT.md."""
+"""End to end: `experiments/run_all.py --quick` writes every result.json and REPORT.md (the
+walking half here, the perturbation half in `test_experiments_perturbations.py`)."""
 
-import json
-import pathlib
-import subprocess
 import sys
 
 import numpy as np
 import pytest
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+from helpers import PERTURBATION_RESULTS, ROOT, WALKING_RESULTS, run_all_quick
 
 
 @pytest.mark.slow
-def test_run_all_quick(tmp_path):
-    out, report = tmp_path / "out", tmp_path / "REPORT.md"
-    proc = subprocess.run([sys.executable, str(ROOT / "experiments" / "run_all.py"), "--quick",
-                           "--out", str(out), "--report", str(report)],
-                          capture_output=True, text=True, timeout=900, cwd=ROOT)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "run_all [" in proc.stderr  # the progress bar
-    text = report.read_text()
-    ids = [f"P{i}" for i in range(1, 16)] + ["F1"]
-    for exp_id in ids:
-        data = json.loads((out / exp_id / "result.json").read_text())
-        assert data["id"] == exp_id
-        assert {"paper", "ours", "verdict", "params", "versions"} <= set(data)
-        assert not data["verdict"].startswith("error"), data
-        assert f"| {exp_id} |" in text
-    assert "Parameter set:" in text
+def test_run_all_quick_walking_results(tmp_path):
+    """The results of the unperturbed walk, the speed grid, the sensitivities and F1; the
+    perturbation results run in `test_experiments_perturbations.py`."""
+    run_all_quick(WALKING_RESULTS, tmp_path)
+
+
+def test_the_two_halves_cover_every_result_once():
+    ids = WALKING_RESULTS + PERTURBATION_RESULTS
+    assert sorted(ids) == sorted([f"P{i}" for i in range(1, 16)] + ["F1"])
 
 
 def test_p6_biphasic_ignores_the_next_strike():

@@ -80,6 +80,7 @@ EXAMPLES = settings(max_examples=12, deadline=None, derandomize=True, database=N
                                            HealthCheck.too_slow])
 
 
+@pytest.mark.slow
 @EXAMPLES
 @given(data=st.data())
 def test_random_valid_perturbations_give_finite_outputs_or_an_honest_status(base, run, data):

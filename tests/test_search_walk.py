@@ -260,13 +260,34 @@ def test_orbit_term_is_log10_of_the_late_difference_over_the_floor_and_capped_wh
     assert float(search_walk.orbit_term(down, p)) == search_walk.ORBIT_FALLEN
 
 
+def test_regularity_term_is_the_late_stride_change_in_degrees_past_the_margin():
+    """On q = a(t) sin(2 pi t / T), a growing by g a period, q(t + T) - q(t) = g a(t) sin(...):
+    an RMS of g rms(a) / sqrt(2) over the last 5 periods; 0 on a periodic signal; capped when
+    down."""
+    p = search_walk.START
+    period, dt = 1.0 / float(p.pattern.frequency), float(p.config.dt)
+    g = 0.03
+    traj = _periodic_traj(period, dt, 12.0, growth=g)
+    t_end = traj.t[-1]
+    window = (traj.t + period >= t_end - 5 * period) & (traj.t + period <= t_end)
+    amplitude = (1 + g) ** (traj.t[window] / period)
+    expected = np.rad2deg(g * np.sqrt(np.mean(amplitude ** 2) / 2))
+    assert expected > 2 * search_walk.REGULARITY_MARGIN_DEG
+    assert float(search_walk.regularity_term(traj, p)) == pytest.approx(
+        expected - search_walk.REGULARITY_MARGIN_DEG, rel=0.03)
+    assert float(search_walk.regularity_term(_periodic_traj(period, dt, 12.0), p)) == 0.0
+    down = _periodic_traj(period, dt, 12.0, growth=g, fall_at=11.0)
+    assert float(search_walk.regularity_term(down, p)) == search_walk.REGULARITY_FALLEN_DEG
+
+
 def test_orbit_weight_and_n_free_options_reach_the_search(monkeypatch, tmp_path):
     seen = {}
     monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
     monkeypatch.setattr(search_walk, "export", lambda *a: None)
     search_walk.main(["--refine", str(STAGE6), "--orbit-weight", "2", "--n-free", "36",
-                      "--out", str(tmp_path)])
+                      "--regularity-weight", "4", "--out", str(tmp_path)])
     assert seen["orbit_weight"] == 2.0 and seen["n_free"] == 36
+    assert seen["regularity_weight"] == 4.0
 
 
 def test_hold_keeps_the_named_knobs_out_of_the_search(monkeypatch, tmp_path):
