@@ -59,6 +59,11 @@ tangent growth a stride (`floquet.tangent_growth`, its largest Lyapunov multipli
 with it the knob `f2_com` (the COM channel's F2), appended at the printed 0.6. Two refinements
 with W 20 (one also `--orbit-weight 2`) brought the growth to 0.83-0.99 and F1 to 0.88 but lost
 stride regularity and P2: 15 of 28 each, not shipped (docs/notes/2026-12-12-floquet.md, session 9).
+`--regularity-weight W` (session 10) adds W x `regularity_term`: the nominal rollout's
+joint-angle change over one period in its last 5 periods past 0.5 deg [deg]. With W 10 and
+`--lyapunov-weight 20` from run C's knobs it found a stable period-1 orbit (float64 multipliers
+0.91-0.97 at sections 12-40, stride RMS 0.40 deg) that meets 16 of 28: not shipped, P2's start
+not yet searched for it (records/2026-12-18-regularity-c-notshipped.npy; floquet notebook).
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
