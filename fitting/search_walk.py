@@ -421,9 +421,10 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10). With
     `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
     strides are from repeating). With `regularity_weight` W > 0, plus W x `regularity_term` of
-    the nominal rollout (its joint angles' stride change past 0.5 deg). With `lyapunov_weight` W > 0, plus W x `lyapunov_term` (the
-    walk's tangent growth a stride past 0.9), members one after another (`jax.lax.map`: the
-    tangent loop is compiled as one function only outside `vmap`)."""
+    the nominal rollout (its joint angles' stride change past 0.5 deg). With `lyapunov_weight`
+    W > 0, plus W x `lyapunov_term` (the walk's tangent growth a stride past 0.9), members one
+    after another (`jax.lax.map`: the tangent loop is compiled as one function only outside
+    `vmap`)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
