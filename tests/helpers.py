@@ -1,13 +1,12 @@
 """Shared test helpers."""
 
+import json
 import os
+import pathlib
 import signal
 import subprocess
 import sys
 import time
-
-import json
-import pathlib
 
 import equinox as eqx
 import jax
