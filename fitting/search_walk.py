@@ -351,6 +351,14 @@ def regularity_term(traj, params):
     return jnp.where(traj.status[-1] == 0, term, REGULARITY_FALLEN_DEG)
 
 
+def keep_term(traj, params):
+    """`--keep-weight`'s term: `fit_walk.keep_terms` weighted by `fit_walk.KEEP_WEIGHTS` (stage
+    8's hinges on the speed, trunk pitch past 9.7 deg, hip torque past 147 N m and swing knee
+    flexion below 51 deg), 0 inside those margins of issue 3's bands."""
+    terms = fit_walk.keep_terms(traj, params)
+    return sum(fit_walk.KEEP_WEIGHTS[k] * terms[k] for k in fit_walk.KEEP_WEIGHTS)
+
+
 LYAPUNOV_START, LYAPUNOV_STRIDES, LYAPUNOV_DISCARD = 8, 20, 4  # `floquet.tangent_growth`'s
 LYAPUNOV_TARGET = 0.9  # `lyapunov_term`'s hinge: a tangent growth a stride below this is enough
 LYAPUNOV_FALLEN = 2.0  # `lyapunov_term` of a walk that is down by the end of its tangent strides
@@ -369,7 +377,7 @@ def lyapunov_term(params):
 
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
                   pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0,
-                  regularity_weight=0.0):
+                  regularity_weight=0.0, keep_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -386,15 +394,16 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         slow = float(slow_term(slow_up))
         orbit = float(orbit_term(traj, p))
         regularity = float(regularity_term(traj, p))
+        keep = float(keep_term(traj, p))
         lyapunov = float(jax.jit(lyapunov_term)(p)) if lyapunov_weight else None
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
                      "pitch_term": pitch, "orbit_term": orbit, "lyapunov_term": lyapunov,
-                     "regularity_term": regularity,
+                     "regularity_term": regularity, "keep_term": keep,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
                      "slow_term": slow,
                      "total": base + lesion_weight * term + pitch_weight * pitch
                      + slow_weight * slow + orbit_weight * orbit
-                     + regularity_weight * regularity
+                     + regularity_weight * regularity + keep_weight * keep
                      + (lyapunov_weight * lyapunov if lyapunov_weight else 0.0),
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
@@ -408,7 +417,8 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
-              slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0, regularity_weight=0.0):
+              slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0, regularity_weight=0.0,
+              keep_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -421,7 +431,8 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     the slow (f_PG 0.8, eta_PG 0.9) variant is down (stage 7's `--slow` was W 10). With
     `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
     strides are from repeating). With `regularity_weight` W > 0, plus W x `regularity_term` of
-    the nominal rollout (its joint angles' stride change past 0.5 deg). With `lyapunov_weight`
+    the nominal rollout (its joint angles' stride change past 0.5 deg). With `keep_weight` W > 0,
+    plus W x `keep_term` of the nominal rollout. With `lyapunov_weight`
     W > 0, plus W x `lyapunov_term` (the walk's tangent growth a stride past 0.9), members one
     after another (`jax.lax.map`: the tangent loop is compiled as one function only outside
     `vmap`)."""
@@ -449,6 +460,8 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
             total = total + orbit_weight * orbit_term(traj, p)
         if regularity_weight:
             total = total + regularity_weight * regularity_term(traj, p)
+        if keep_weight:
+            total = total + keep_weight * keep_term(traj, p)
         return total
     if not lyapunov_weight:
         return jax.jit(jax.vmap(one))
@@ -458,7 +471,7 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
            robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
-           lyapunov_weight=0.0, regularity_weight=0.0, hold=()):
+           lyapunov_weight=0.0, regularity_weight=0.0, keep_weight=0.0, hold=()):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
@@ -470,7 +483,7 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_
     free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
                                    slow_weight, orbit_weight, lyapunov_weight,
-                                   regularity_weight),
+                                   regularity_weight, keep_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          free=free, start_competes=False, save_mean=True)
 
@@ -546,6 +559,10 @@ def main(argv=None):
     parser.add_argument("--regularity-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(the joint angles' RMS change a period "
                              "over the last 5 periods - 0.5 deg) [deg] of the nominal rollout")
+    parser.add_argument("--keep-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x fit_walk.keep_terms weighted by KEEP_WEIGHTS "
+                             "(speed, trunk pitch past 9.7 deg, hip torque past 147 N m, swing "
+                             "knee) of the nominal rollout")
     parser.add_argument("--n-free", type=int, metavar="N",
                         help="refinement searches only the first N knobs (36: the refinements "
                              "of the shipped set, without the FOW swing knobs)")
@@ -562,7 +579,7 @@ def main(argv=None):
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
                       args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,
-                      args.lyapunov_weight, args.regularity_weight)
+                      args.lyapunov_weight, args.regularity_weight, args.keep_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -576,7 +593,7 @@ def main(argv=None):
                        lesion_weight=args.lesion_weight, pitch_weight=args.pitch_weight,
                        slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
                        lyapunov_weight=args.lyapunov_weight,
-                       regularity_weight=args.regularity_weight,
+                       regularity_weight=args.regularity_weight, keep_weight=args.keep_weight,
                        hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return

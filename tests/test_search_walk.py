@@ -4,6 +4,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import types
 
 import jax
 import numpy as np
@@ -280,14 +281,33 @@ def test_regularity_term_is_the_late_stride_change_in_degrees_past_the_margin():
     assert float(search_walk.regularity_term(down, p)) == search_walk.REGULARITY_FALLEN_DEG
 
 
+def test_keep_term_weights_the_pitch_and_hip_hinges_past_their_margins():
+    """A walk at 1.21 m/s with 60 deg swing knees meets the speed and knee margins; a trunk at
+    12 deg and a hip torque of 160 N m cost 100 x (12 - 9.7) deg [rad] + 20 x 13 / 100."""
+    n = 4000
+    traj = types.SimpleNamespace(
+        t=np.arange(n) * 5e-4, status=np.zeros(n, int), q=np.zeros((n, 9)),
+        com=np.zeros((n, 2)), com_velocity=np.tile([1.21, 0.0], (n, 1)),
+        ground_force=np.zeros((n, 4, 2)), limit_torque=np.zeros((n, 2, 3)),
+        muscle_torque=np.zeros((n, 2, 3)), tactile=np.zeros((n, 2)))
+    traj.q[:, 2] = np.deg2rad(12.0)
+    traj.q[:, [4, 7]] = np.deg2rad(60.0)
+    traj.muscle_torque[n // 2, 0, 2] = -160.0
+    expected = 100.0 * np.deg2rad(12.0 - 9.7) + 20.0 * 13.0 / 100.0
+    assert float(search_walk.keep_term(traj, search_walk.START)) == pytest.approx(expected,
+                                                                                 rel=1e-5)
+    traj.q[:, 2], traj.muscle_torque[:] = np.deg2rad(9.0), 100.0
+    assert float(search_walk.keep_term(traj, search_walk.START)) == 0.0
+
+
 def test_orbit_weight_and_n_free_options_reach_the_search(monkeypatch, tmp_path):
     seen = {}
     monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
     monkeypatch.setattr(search_walk, "export", lambda *a: None)
     search_walk.main(["--refine", str(STAGE6), "--orbit-weight", "2", "--n-free", "36",
-                      "--regularity-weight", "4", "--out", str(tmp_path)])
+                      "--regularity-weight", "4", "--keep-weight", "3", "--out", str(tmp_path)])
     assert seen["orbit_weight"] == 2.0 and seen["n_free"] == 36
-    assert seen["regularity_weight"] == 4.0
+    assert seen["regularity_weight"] == 4.0 and seen["keep_weight"] == 3.0
 
 
 def test_hold_keeps_the_named_knobs_out_of_the_search(monkeypatch, tmp_path):
