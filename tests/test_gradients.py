@@ -1,12 +1,30 @@
-"""Gradients of rollouts (float64, smooth mode) against central finite differences."""
+"""Reverse-mode gradients of rollouts (float64, smooth mode): against central finite
+differences, finite through a walk, and finite under random valid perturbations (hypothesis).
+
+Every check differentiates one compiled function, `loss_and_gradient`: a `SECONDS` rollout's
+loss, a weighted sum over samples, with the parameters, the start state and the sample weights
+as arguments. The reverse-mode compile (40-60 s on a 2-core machine, the suite's largest single
+cost) then happens once for the module, and the finite differences reuse `simulate`'s compiled
+rollout.
+"""
+
+import operator
 
 import equinox as eqx
+import hypothesis.extra.numpy as hnp
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import sbbw_jax
+from sbbw_jax import validate
+from sbbw_jax.constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
+from sbbw_jax.simulate import _strongly_typed, n_steps_for
+
+SECONDS = 1.0  # every rollout here; each test chooses its samples with the loss weights
 
 # (description, getter) of the parameters checked: W_PG entries, phases, widths, thresholds,
 # cerebellar gains and filter constants, the COM reference and a tonic drive.
@@ -36,12 +54,36 @@ def _with_values(params, values):
     return params
 
 
-def _loss(params, state, seconds):
-    def loss(values):
-        traj = sbbw_jax.simulate(_with_values(params, values), state, seconds)
-        return (traj.q[-1, 0] + traj.q[-1, 2] + 1e-3 * jnp.mean(traj.tension)
-                + 0.1 * jnp.mean(traj.q[:, 3:]))
-    return loss
+def weighted_loss(trajectory, weights):
+    """sum_t weights_t (x_hip + trunk pitch + 1e-3 mean tension [N] + 0.1 mean of the joint
+    angles) over the samples t of `trajectory`; `weights` shape (n_steps,)."""
+    q = trajectory.q
+    per_sample = (q[:, 0] + q[:, 2] + 1e-3 * jnp.mean(trajectory.tension, axis=(1, 2))
+                  + 0.1 * jnp.mean(q[:, 3:], axis=1))
+    return jnp.sum(weights * per_sample)
+
+
+@eqx.filter_jit
+def _loss_and_gradient(params, state, weights):
+    def loss(p):
+        trajectory = sbbw_jax.simulate(p, state, SECONDS)
+        return weighted_loss(trajectory, weights), trajectory
+
+    return eqx.filter_value_and_grad(loss, has_aux=True)(params)
+
+
+def loss_and_gradient(params, state, weights):
+    """((loss, trajectory), gradient with respect to every inexact leaf of `params`) of the
+    `SECONDS` rollout from `state`; one compile for every call in this module."""
+    return _loss_and_gradient(*_strongly_typed((params, state, weights)))
+
+
+def window(params, seconds):
+    """Loss weights: the mean over the first `seconds`, plus its last sample once more."""
+    n_total = n_steps_for(params, SECONDS)
+    n = n_steps_for(params, seconds)
+    weights = jnp.zeros(n_total).at[:n].set(1.0 / n)
+    return weights.at[n - 1].add(1.0)
 
 
 @pytest.fixture(scope="module")
@@ -52,15 +94,19 @@ def gradient_case(smooth_params):
     # only approach the exact gradient below h = 1e-7, where round-off takes over.
     params = eqx.tree_at(lambda p: (p.motor.tonic, p.smoothing.eps), smooth_params,
                          (jnp.zeros(9).at[4:6].set(0.05), jnp.asarray(10.0)))
-    state = sbbw_jax.initial_state(params, "standing")
-    values = _get(params)
-    return _loss(params, state, 0.2), values
+    return params, sbbw_jax.initial_state(params, "standing"), window(params, 0.2)
 
 
 def test_gradient_matches_central_differences(gradient_case):
-    loss, values = gradient_case
-    grad = np.asarray(jax.grad(loss)(values))
-    f = jax.jit(loss)
+    """The loss reads the first 0.2 s of the rollout (where central differences still see a
+    smooth function), so every later sample's cotangent is zero."""
+    params, state, weights = gradient_case
+    _, grad = loss_and_gradient(params, state, weights)
+    grad, values = _get(grad), _get(params)
+
+    def f(v):
+        return weighted_loss(sbbw_jax.simulate(_with_values(params, v), state, SECONDS), weights)
+
     for i, (name, _, _) in enumerate(SELECTED):
         h = 1e-6 * max(1.0, abs(float(values[i])))
         fd = (f(values.at[i].add(h)) - f(values.at[i].add(-h))) / (2 * h)
@@ -68,9 +114,79 @@ def test_gradient_matches_central_differences(gradient_case):
         np.testing.assert_allclose(grad[i], fd, rtol=1e-4, err_msg=name)
 
 
-@pytest.mark.slow
-def test_gradient_of_a_5_second_rollout_is_finite(smooth_params):
+def test_gradient_through_a_fall_is_finite_and_reaches_every_selected_parameter(smooth_params):
+    """The paper's smooth model from its walking start falls within the horizon: the loss
+    reads every sample, before and after the freeze."""
     state = sbbw_jax.initial_state(smooth_params)
-    values = _get(smooth_params)
-    grad = jax.grad(_loss(smooth_params, state, 5.0))(values)
-    assert np.all(np.isfinite(np.asarray(grad)))
+    n = n_steps_for(smooth_params, SECONDS)
+    (_, trajectory), grad = loss_and_gradient(smooth_params, state, jnp.full(n, 1.0 / n))
+    assert int(trajectory.status[-1]) == STATUS_FELL
+    assert all(bool(jnp.all(jnp.isfinite(g))) for g in jax.tree_util.tree_leaves(grad))
+    assert np.all(np.abs(np.asarray(_get(grad))) > 1e-9)
+
+
+# ---------------------------------------------------------------------------------------
+# Random valid perturbations: each example scales a handful of parameter groups elementwise by
+# factors in [0.7, 1.3] (+-30 %), perturbs the initial joint angles (+-0.05 rad, kept inside
+# the joint range) and speeds (+-30 %), checks the perturbed parameters are valid
+# (`check_params`), then runs the rollout and its gradient. Properties: no exception; every
+# output finite or the trajectory's status is not ok; the gradient finite unless the status is
+# non-finite.
+
+GROUPS = ("body.mass", "muscles.k_pass", "contact.k_y", "contact.b_y", "cerebellum.gk",
+          "pattern.intensity", "pattern.frequency", "reflex.weights", "motor.tonic")
+
+
+@pytest.fixture(scope="module")
+def base(smooth_params):
+    return eqx.tree_at(lambda p: p.motor.tonic, smooth_params, jnp.full(9, 0.002))  # non-zero
+
+
+def _getters():
+    return [operator.attrgetter(path) for path in GROUPS]
+
+
+def perturbed(base, scales, dtheta, speed_scale):
+    """`base` with each group times its scales, initial angles + dtheta, speeds scaled."""
+    getters = _getters()
+    p = eqx.tree_at(lambda p: [g(p) for g in getters], base,
+                    [g(base) * s for g, s in zip(getters, scales, strict=True)])
+    limits = p.joint_limits
+    angles = jnp.clip(p.initial.walking_angles + dtheta, limits.lower, limits.upper)
+    return eqx.tree_at(lambda p: (p.initial.walking_angles, p.initial.walking_speeds), p,
+                       (angles, p.initial.walking_speeds * speed_scale))
+
+
+def _scales(base):
+    shapes = [np.shape(g(base)) for g in _getters()]
+    factor = st.floats(0.7, 1.3, allow_nan=False)
+    return st.tuples(*[hnp.arrays(np.float64, s, elements=factor) for s in shapes])
+
+
+EXAMPLES = settings(max_examples=12, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                           HealthCheck.too_slow])
+
+
+@pytest.mark.slow
+@EXAMPLES
+@given(data=st.data())
+def test_random_valid_perturbations_give_finite_outputs_or_an_honest_status(base, data):
+    scales = data.draw(_scales(base), label="scales")
+    dtheta = data.draw(hnp.arrays(np.float64, (2, 3), elements=st.floats(-0.05, 0.05)),
+                       label="dtheta")
+    speed_scale = data.draw(hnp.arrays(np.float64, (2, 3), elements=st.floats(0.7, 1.3)),
+                            label="speed_scale")
+    p = perturbed(base, [jnp.asarray(s) for s in scales], jnp.asarray(dtheta),
+                  jnp.asarray(speed_scale))
+    validate.check_params(p)
+    n = n_steps_for(p, SECONDS)
+    (value, out), grad = loss_and_gradient(p, sbbw_jax.initial_state(p), jnp.full(n, 1.0 / n))
+    status = int(out.status[-1])
+    finite = all(bool(jnp.all(jnp.isfinite(x))) for x in jax.tree_util.tree_leaves(out))
+    assert finite or status != STATUS_OK, "non-finite outputs reported as ok"
+    if status == STATUS_OK:
+        assert np.isfinite(float(value))
+    if status != STATUS_NONFINITE:
+        for path, g in zip(GROUPS, _getters(), strict=True):
+            assert bool(jnp.all(jnp.isfinite(g(grad)))), f"non-finite gradient for {path}"
