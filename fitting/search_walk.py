@@ -364,13 +364,13 @@ LYAPUNOV_TARGET = 0.9  # `lyapunov_term`'s hinge: a tangent growth a stride belo
 LYAPUNOV_FALLEN = 2.0  # `lyapunov_term` of a walk that is down by the end of its tangent strides
 
 
-def lyapunov_term(params):
+def lyapunov_term(params, strides=LYAPUNOV_STRIDES):
     """`--lyapunov-weight`'s term: relu(log(`floquet.tangent_growth` / `LYAPUNOV_TARGET`)) of the
-    walk from its walking start (sections `LYAPUNOV_START` to `LYAPUNOV_START` +
-    `LYAPUNOV_STRIDES`), `LYAPUNOV_FALLEN` if it falls. The shipped set's is about 1.1 (float32:
+    walk from its walking start (sections `LYAPUNOV_START` to `LYAPUNOV_START` + `strides`),
+    `LYAPUNOV_FALLEN` if it falls. The shipped set's is about 1.1 (float32:
     log(1.1 / 0.9) = 0.2); issue 4's acceptance 3 asks for every multiplier inside 1."""
     growth, status = floquet.tangent_growth(params, floquet.stride_steps(START), LYAPUNOV_START,
-                                            LYAPUNOV_STRIDES, LYAPUNOV_DISCARD)
+                                            strides, LYAPUNOV_DISCARD)
     term = jax.nn.relu(jnp.log(growth / LYAPUNOV_TARGET))
     return jnp.where(status == 0, jnp.nan_to_num(term, nan=LYAPUNOV_FALLEN), LYAPUNOV_FALLEN)
 
@@ -418,7 +418,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
               slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0, regularity_weight=0.0,
-              keep_weight=0.0):
+              keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -433,7 +433,8 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     strides are from repeating). With `regularity_weight` W > 0, plus W x `regularity_term` of
     the nominal rollout (its joint angles' stride change past 0.5 deg). With `keep_weight` W > 0,
     plus W x `keep_term` of the nominal rollout. With `lyapunov_weight`
-    W > 0, plus W x `lyapunov_term` (the walk's tangent growth a stride past 0.9), members one
+    W > 0, plus W x `lyapunov_term` (the walk's tangent growth a stride past 0.9, over
+    `lyapunov_strides` strides), members one
     after another (`jax.lax.map`: the tangent loop is compiled as one function only outside
     `vmap`)."""
     def rollout_cost(p):
@@ -466,12 +467,13 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     if not lyapunov_weight:
         return jax.jit(jax.vmap(one))
     return jax.jit(lambda us: jax.vmap(one)(us) + lyapunov_weight * jax.lax.map(
-        lambda u: lyapunov_term(params_at(u)), us))
+        lambda u: lyapunov_term(params_at(u), lyapunov_strides), us))
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
            robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
-           lyapunov_weight=0.0, regularity_weight=0.0, keep_weight=0.0, hold=()):
+           lyapunov_weight=0.0, regularity_weight=0.0, keep_weight=0.0, hold=(),
+           lyapunov_strides=LYAPUNOV_STRIDES):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
@@ -483,7 +485,7 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_
     free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
                                    slow_weight, orbit_weight, lyapunov_weight,
-                                   regularity_weight, keep_weight),
+                                   regularity_weight, keep_weight, lyapunov_strides),
                          padded(mean), sigma, seed, generations, out, population=24,
                          free=free, start_competes=False, save_mean=True)
 
@@ -556,6 +558,9 @@ def main(argv=None):
     parser.add_argument("--lyapunov-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(log(the walk's tangent growth a "
                              "stride / 0.9)), floquet.tangent_growth over 20 strides")
+    parser.add_argument("--lyapunov-strides", type=int, default=LYAPUNOV_STRIDES, metavar="N",
+                        help="strides of --lyapunov-weight's tangent growth, from section "
+                             f"{LYAPUNOV_START} (default {LYAPUNOV_STRIDES})")
     parser.add_argument("--regularity-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(the joint angles' RMS change a period "
                              "over the last 5 periods - 0.5 deg) [deg] of the nominal rollout")
@@ -594,6 +599,7 @@ def main(argv=None):
                        slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
                        lyapunov_weight=args.lyapunov_weight,
                        regularity_weight=args.regularity_weight, keep_weight=args.keep_weight,
+                       lyapunov_strides=args.lyapunov_strides,
                        hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return

@@ -165,7 +165,7 @@ def test_lyapunov_weight_adds_w_times_the_term_member_by_member(monkeypatch, tmp
     monkeypatch.setattr(search_walk.sbbw_jax, "simulate",
                         lambda p, state, seconds: jax.numpy.zeros(()))  # no rollout
     monkeypatch.setattr(search_walk, "lyapunov_term",
-                        lambda p: p.cerebellum.gk[0] * 0 + jax.numpy.asarray(0.25))
+                        lambda p, strides: p.cerebellum.gk[0] * 0 + jax.numpy.asarray(0.25))
     cost = lambda traj, p, targets: jax.numpy.asarray(-3.0)  # noqa: E731
     u = jax.numpy.stack([search_walk.load_knobs(STAGE6)] * 2)
     out = np.asarray(search_walk.evaluator(30.0, cost, lyapunov_weight=4.0)(u))
@@ -305,9 +305,11 @@ def test_orbit_weight_and_n_free_options_reach_the_search(monkeypatch, tmp_path)
     monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
     monkeypatch.setattr(search_walk, "export", lambda *a: None)
     search_walk.main(["--refine", str(STAGE6), "--orbit-weight", "2", "--n-free", "36",
-                      "--regularity-weight", "4", "--keep-weight", "3", "--out", str(tmp_path)])
+                      "--regularity-weight", "4", "--keep-weight", "3", "--lyapunov-strides",
+                      "40", "--out", str(tmp_path)])
     assert seen["orbit_weight"] == 2.0 and seen["n_free"] == 36
     assert seen["regularity_weight"] == 4.0 and seen["keep_weight"] == 3.0
+    assert seen["lyapunov_strides"] == 40
 
 
 def test_hold_keeps_the_named_knobs_out_of_the_search(monkeypatch, tmp_path):
