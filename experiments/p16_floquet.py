@@ -9,10 +9,14 @@ numbers), one member after another, from the section after `--strides` - 1 strid
 thresholds: the set that walks; the multipliers are those of the fixed-step map, which a small
 enough perturbation cannot switch differently), or smooth with `--smooth EPS` (exact for the
 smoothed model, which may not walk: the shipped walk set smoothed with eps 10 falls).
+The nominal set's map is also linearized at later sections (`--sections`, default 20, 30,
+40): a walk that is only near a periodic orbit has multipliers that depend on where it is
+linearized, and the orbit counts as stable only if it is inside the circle at each section.
 Beyond the linearization, `floquet.orbit_response` kicks the nominal walk's plant state by
 0.1-3 % in random directions and follows it 12 strides (one vmapped batch).
 
-Usage: python experiments/p16_floquet.py [--strides 13] [--smooth 10] [--params FILE] [--quick]
+Usage: python experiments/p16_floquet.py [--strides 13] [--sections 20,30,40] [--smooth 10]
+                                          [--params FILE] [--quick]
 """
 
 import jax
@@ -25,6 +29,26 @@ from sbbw_jax import analysis, floquet, report, sweep
 def _extra(parser):
     parser.add_argument("--strides", type=int, default=None)
     parser.add_argument("--smooth", type=float, default=None, metavar="EPS")
+    parser.add_argument("--sections", default=None, metavar="K,...",
+                        help="later sections of the nominal map (default 20,30,40; --quick none)")
+
+
+def along_orbit(params, sections):
+    """The nominal set's `model_floquet` row at each section k (a map from the state after k
+    strides), with `section` k added."""
+    one = jax.tree.map(lambda x: x[None], params)
+    return [{"section": k, **floquet.model_floquet(one, strides=k + 1)[0]} for k in sections]
+
+
+def orbit_verdict(rows):
+    """F1's verdict from the nominal's `model_floquet` rows at each section (all valid): a
+    stable orbit is periodic (residual < 10 %) and inside the circle at every section."""
+    periodic = all((r["residual"] or 1) < 0.1 for r in rows)
+    if periodic and all(r["stable"] for r in rows):
+        return "computed: stable limit cycle"
+    if periodic:
+        return "computed: unstable (largest |multiplier| > 1)"
+    return "computed: orbit not periodic at a section (residual >= 10 %)"
 
 
 def main(argv=None):
@@ -41,6 +65,8 @@ def main(argv=None):
     labels = list(sens.labels) + [f"lesion {n}" for n in les.labels]
     res = floquet.model_floquet(batch, strides=strides)
     rows = [{"variant": k, **r} for k, r in zip(labels, res, strict=True)]
+    sections = run.args.sections or ("" if run.quick else "20,30,40")
+    later = along_orbit(p, [int(k) for k in sections.split(",") if k])
     kicks = floquet.orbit_response(p, section=strides - 1, strides=2 if run.quick else 12,
                                    directions=2 if run.quick else 4)
     fig = report.new_figure(figsize=(13, 4))
@@ -72,10 +98,12 @@ def main(argv=None):
         ours = (f"nominal largest |multiplier| {nominal['spectral_radius']:.3f} "
                 f"({'stable' if nominal['stable'] else 'unstable'}, residual "
                 f"{analysis.fmt(nominal['residual'])})")
-        periodic = (nominal["residual"] or 1) < 0.1
-        verdict = ("computed: stable limit cycle" if nominal["stable"] and periodic else
-                   "computed: unstable (largest |multiplier| > 1)" if periodic else
-                   "computed: orbit not periodic at the section (residual >= 10 %)")
+        if later:
+            ours += ("; at section " + "/".join(str(r["section"]) for r in later) + ": "
+                     + "/".join(f"{r['spectral_radius']:.3f}" for r in later)
+                     + " (residuals " + "/".join(analysis.fmt(r["residual"]) for r in later)
+                     + ")")
+        verdict = orbit_verdict([nominal] + later)
     else:
         ours = (f"no periodic orbit ({nominal['note']}); finite-time spectral radius "
                 f"{nominal['spectral_radius']:.3g}")
@@ -91,10 +119,11 @@ def main(argv=None):
         "ours": ours + f"; {valid}/{len(rows)} variants complete a stride",
         "verdict": verdict,
         "criterion": "stable orbit: stride-map residual |P(x) - x| / |x| < 10 % and all "
-                     "|multipliers| < 1",
-        "variants": rows,
+                     "|multipliers| < 1, at the section and at each later one of the nominal",
+        "variants": rows, "nominal_later_sections": later,
         "kicks": response, "unkicked_stride_change": kicks["jitter"],
-        "settings": {"strides": strides, "mode": "as the set (hard)" if run.args.smooth is None
+        "settings": {"strides": strides, "sections": sections,
+                     "mode": "as the set (hard)" if run.args.smooth is None
                      else f"smooth eps {run.args.smooth:g}"},
         "notes": ["Mode: " + ("the set's hard thresholds; the fixed-step map is smooth near the "
                               "orbit (a switch that happens at a step keeps happening there under "

@@ -36,3 +36,15 @@ def test_p6_biphasic_ignores_the_next_strike():
     assert biphasic(stance) == shape
     assert not biphasic(np.where(x < 0.6, 1.5 * np.exp(-((x - 0.1) / 0.06) ** 2) + 0.5,
                                  0.0))["biphasic"]
+
+
+def test_f1_calls_an_orbit_stable_only_if_it_is_inside_the_circle_at_every_section():
+    sys.path.insert(0, str(ROOT / "experiments"))
+    from p16_floquet import orbit_verdict
+
+    inside = {"valid": True, "residual": 0.02, "stable": True}
+    outside = {"valid": True, "residual": 0.08, "stable": False}
+    wandering = {"valid": True, "residual": 0.12, "stable": True}
+    assert orbit_verdict([inside, inside]) == "computed: stable limit cycle"
+    assert orbit_verdict([inside, outside]).startswith("computed: unstable")
+    assert orbit_verdict([inside, wandering]).startswith("computed: orbit not periodic")
