@@ -64,6 +64,12 @@ joint-angle change over one period in its last 5 periods past 0.5 deg [deg]. Wit
 `--lyapunov-weight 20` from run C's knobs it found a stable period-1 orbit (float64 multipliers
 0.91-0.97 at sections 12-40, stride RMS 0.40 deg) that meets 16 of 28: not shipped, P2's start
 not yet searched for it (records/2026-12-18-regularity-c-notshipped.npy; floquet notebook).
+`--keep-weight W` (session 11) adds W x `keep_term`: stage 8's hinges (`fit_walk.keep_terms`
+weighted by `KEEP_WEIGHTS`: speed, trunk pitch past 9.7 deg, hip torque past 147 N m, swing
+knee flexion) of the nominal rollout; `--lyapunov-strides N` sets the growth term's window
+(default 20 strides from section 8). With W 2 from regularity-c's knobs it met 18 of 28 with
+F1 0.967 but multipliers wandering 0.94-1.06 over sections 12-50: not shipped
+(records/2026-12-18-keep-b-notshipped.npy; floquet notebook, session 11).
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
