@@ -26,7 +26,9 @@ jax.config.update("jax_persistent_cache_min_compile_time_secs",
 
 def pytest_collection_modifyitems(items):
     """Modules with a slow test first (stable otherwise), so that pytest-xdist starts its
-    longest work units first and the two workers finish together."""
+    longest work units first and the two workers finish together (`--no-loadscope-reorder`
+    in `pyproject.toml`: by default xdist reorders modules by their number of tests, which
+    put the one-test `run_all` halves last)."""
     slow_modules = {item.module.__name__ for item in items
                     if item.get_closest_marker("slow") is not None}
     items.sort(key=lambda item: item.module.__name__ not in slow_modules)
