@@ -346,15 +346,20 @@ KNEE_WEIGHTS = {"knee_loading_short": 20.0, "knee_on_stop": 5.0, "grf_steady_ove
 KEEP_WEIGHTS = {"speed": 100.0, "pitch": 100.0, "hip": 20.0, "swing_knee": 30.0}
 
 
+def weighted_keep_terms(traj, params):
+    """`keep_terms` weighted by `KEEP_WEIGHTS`, summed: 0 inside the margins."""
+    keep = keep_terms(traj, params)
+    return sum(KEEP_WEIGHTS[k] * keep[k] for k in KEEP_WEIGHTS)
+
+
 def humanlike_knee(traj, params, targets):
     """Stage 8 cost: `humanlike` plus the stance-knee and ground-force shortfalls
     (`stance_knee_terms`, `KNEE_WEIGHTS`) and hinges that keep the targets `humanlike`'s set
     meets (`keep_terms`, `KEEP_WEIGHTS`)."""
     knee = stance_knee_terms(traj, params)
-    keep = keep_terms(traj, params)
     return (humanlike(traj, params, targets)
             + sum(KNEE_WEIGHTS[k] * knee[k] for k in KNEE_WEIGHTS)
-            + sum(KEEP_WEIGHTS[k] * keep[k] for k in KEEP_WEIGHTS))
+            + weighted_keep_terms(traj, params))
 
 
 # Issue 3 point 4: the paper's best-matched muscles, each asked for r >= 0.6 (with a margin).

@@ -357,12 +357,9 @@ def regularity_term(traj, params):
     return jnp.where(traj.status[-1] == 0, term, REGULARITY_FALLEN_DEG)
 
 
-def keep_term(traj, params):
-    """`--keep-weight`'s term: `fit_walk.keep_terms` weighted by `fit_walk.KEEP_WEIGHTS` (stage
-    8's hinges on the speed, trunk pitch past 9.7 deg, hip torque past 147 N m and swing knee
-    flexion below 51 deg), 0 inside those margins of issue 3's bands."""
-    terms = fit_walk.keep_terms(traj, params)
-    return sum(fit_walk.KEEP_WEIGHTS[k] * terms[k] for k in fit_walk.KEEP_WEIGHTS)
+# `--keep-weight`'s term: stage 8's hinges on the speed, trunk pitch past 9.7 deg, hip torque
+# past 147 N m and swing knee flexion below 51 deg, 0 inside those margins of issue 3's bands.
+keep_term = fit_walk.weighted_keep_terms
 
 
 LYAPUNOV_START, LYAPUNOV_STRIDES, LYAPUNOV_DISCARD = 8, 20, 4  # `floquet.tangent_growth`'s
@@ -383,7 +380,7 @@ def lyapunov_term(params, strides=LYAPUNOV_STRIDES):
 
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
                   pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0,
-                  regularity_weight=0.0, keep_weight=0.0):
+                  regularity_weight=0.0, keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -401,7 +398,8 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         orbit = float(orbit_term(traj, p))
         regularity = float(regularity_term(traj, p))
         keep = float(keep_term(traj, p))
-        lyapunov = float(jax.jit(lyapunov_term)(p)) if lyapunov_weight else None
+        lyapunov = (float(jax.jit(lyapunov_term, static_argnums=1)(p, lyapunov_strides))
+                    if lyapunov_weight else None)
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
                      "pitch_term": pitch, "orbit_term": orbit, "lyapunov_term": lyapunov,
                      "regularity_term": regularity, "keep_term": keep,
@@ -438,11 +436,10 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     `orbit_weight` W > 0, plus W x `orbit_term` of the nominal rollout (how far its late
     strides are from repeating). With `regularity_weight` W > 0, plus W x `regularity_term` of
     the nominal rollout (its joint angles' stride change past 0.5 deg). With `keep_weight` W > 0,
-    plus W x `keep_term` of the nominal rollout. With `lyapunov_weight`
-    W > 0, plus W x `lyapunov_term` (the walk's tangent growth a stride past 0.9, over
-    `lyapunov_strides` strides), members one
-    after another (`jax.lax.map`: the tangent loop is compiled as one function only outside
-    `vmap`)."""
+    plus W x `keep_term` of the nominal rollout. With `lyapunov_weight` W > 0, plus W x
+    `lyapunov_term` (the walk's tangent growth a stride past 0.9, over `lyapunov_strides`
+    strides), members one after another (`jax.lax.map`: the tangent loop is compiled as one
+    function only outside `vmap`)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -590,7 +587,8 @@ def main(argv=None):
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
                       args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,
-                      args.lyapunov_weight, args.regularity_weight, args.keep_weight)
+                      args.lyapunov_weight, args.regularity_weight, args.keep_weight,
+                      args.lyapunov_strides)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
