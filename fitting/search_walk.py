@@ -70,6 +70,10 @@ knee flexion) of the nominal rollout; `--lyapunov-strides N` sets the growth ter
 (default 20 strides from section 8). With W 2 from regularity-c's knobs it met 18 of 28 with
 F1 0.967 but multipliers wandering 0.94-1.06 over sections 12-50: not shipped
 (records/2026-12-18-keep-b-notshipped.npy; floquet notebook, session 11).
+`--radius-weight W` (session 12, issue 4's acceptance 3) adds W x `radius_term`: the stride
+map's largest |multiplier| at F1's sections 12, 20, 30 and 40 past 0.97, each from 10 Arnoldi
+steps on the section's stride JVP (`floquet.section_radii`, within 0.01 of F1's ARPACK radii
+on four sets but one section of the shipped set's, 0.04; floquet notebook, session 12).
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
@@ -378,9 +382,27 @@ def lyapunov_term(params, strides=LYAPUNOV_STRIDES):
     return jnp.where(status == 0, jnp.nan_to_num(term, nan=LYAPUNOV_FALLEN), LYAPUNOV_FALLEN)
 
 
+RADIUS_SECTIONS = (12, 20, 30, 40)  # F1's sections (experiments/p16_floquet.py)
+RADIUS_KRYLOV = 10  # Arnoldi steps a section: F1's ARPACK radii to 0.01 on four sets (session 12)
+RADIUS_TARGET = 0.97  # `radius_term`'s hinge: a margin inside the unit circle
+RADIUS_FALLEN = 1.0  # `radius_term` a section of a walk that is down by its last section
+
+
+def radius_term(params):
+    """`--radius-weight`'s term: the sum over `RADIUS_SECTIONS` of relu(log(radius /
+    `RADIUS_TARGET`)), each the stride map's largest |multiplier| there (`floquet.section_radii`,
+    what F1 computes); `RADIUS_FALLEN` a section if the walk falls. The shipped set's radii are
+    1.13 / 1.18 / 1.10 / 1.06 (float32): a term of 0.49."""
+    radii, status = floquet.section_radii(params, floquet.stride_steps(START), RADIUS_SECTIONS,
+                                          RADIUS_KRYLOV)
+    term = jnp.sum(jnp.nan_to_num(jax.nn.relu(jnp.log(radii / RADIUS_TARGET)), nan=RADIUS_FALLEN))
+    return jnp.where(status == 0, term, RADIUS_FALLEN * len(RADIUS_SECTIONS))
+
+
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,
                   pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0,
-                  regularity_weight=0.0, keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES):
+                  regularity_weight=0.0, keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES,
+                  radius_weight=0.0):
     """Per knob record: the nominal cost, its 10 s distance, its max trunk pitch and
     `pitch_term`, and each `LESIONED` variant's and the `SLOW` variant's distance and fall time
     in `VARIANT_SECONDS` (None: up to the end), as printed rows."""
@@ -400,15 +422,18 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
         keep = float(keep_term(traj, p))
         lyapunov = (float(jax.jit(lyapunov_term, static_argnums=1)(p, lyapunov_strides))
                     if lyapunov_weight else None)
+        radius = float(jax.jit(radius_term)(p)) if radius_weight else None
         rows.append({"knobs": str(path), "cost": base, "lesion_term": term,
                      "pitch_term": pitch, "orbit_term": orbit, "lyapunov_term": lyapunov,
+                     "radius_term": radius,
                      "regularity_term": regularity, "keep_term": keep,
                      "max_pitch_deg": float(np.rad2deg(fit_walk.max_trunk_pitch(traj))),
                      "slow_term": slow,
                      "total": base + lesion_weight * term + pitch_weight * pitch
                      + slow_weight * slow + orbit_weight * orbit
                      + regularity_weight * regularity + keep_weight * keep
-                     + (lyapunov_weight * lyapunov if lyapunov_weight else 0.0),
+                     + (lyapunov_weight * lyapunov if lyapunov_weight else 0.0)
+                     + (radius_weight * radius if radius_weight else 0.0),
                      "nominal_up_s": float(jnp.mean(traj.status == 0)) * seconds,
                      "nominal_10s_m": nominal,
                      **{f"{name}_m": float(d) for name, d in zip(LESIONED, distance)},
@@ -422,7 +447,7 @@ def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.
 
 def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch_weight=0.0,
               slow_weight=0.0, orbit_weight=0.0, lyapunov_weight=0.0, regularity_weight=0.0,
-              keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES):
+              keep_weight=0.0, lyapunov_strides=LYAPUNOV_STRIDES, radius_weight=0.0):
     """Batched cost of unit-cube points; with `lesions`, plus `VARIANT_WEIGHT` x the survival
     fraction of each lesioned variant (a gait its long loops do not carry is penalized). With
     `robust` > 0 the cost is the worse of the point and a copy whose planted start hip speed is
@@ -438,8 +463,9 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
     the nominal rollout (its joint angles' stride change past 0.5 deg). With `keep_weight` W > 0,
     plus W x `keep_term` of the nominal rollout. With `lyapunov_weight` W > 0, plus W x
     `lyapunov_term` (the walk's tangent growth a stride past 0.9, over `lyapunov_strides`
-    strides), members one after another (`jax.lax.map`: the tangent loop is compiled as one
-    function only outside `vmap`)."""
+    strides), and with `radius_weight` W > 0, plus W x `radius_term` (the stride map's largest
+    |multiplier| at F1's sections past 0.97), members one after another (`jax.lax.map`: the
+    tangent loop is compiled as one function only outside `vmap`)."""
     def rollout_cost(p):
         traj = sbbw_jax.simulate(p, sbbw_jax.initial_state(p), seconds)
         return cost(traj, p, None), traj
@@ -467,16 +493,19 @@ def evaluator(seconds, cost, lesions=False, robust=0.0, lesion_weight=0.0, pitch
         if keep_weight:
             total = total + keep_weight * keep_term(traj, p)
         return total
-    if not lyapunov_weight:
+    def tangent_terms(u):
+        p = params_at(u)
+        return ((lyapunov_weight * lyapunov_term(p, lyapunov_strides) if lyapunov_weight else 0.0)
+                + (radius_weight * radius_term(p) if radius_weight else 0.0))
+    if not (lyapunov_weight or radius_weight):
         return jax.jit(jax.vmap(one))
-    return jax.jit(lambda us: jax.vmap(one)(us) + lyapunov_weight * jax.lax.map(
-        lambda u: lyapunov_term(params_at(u), lyapunov_strides), us))
+    return jax.jit(lambda us: jax.vmap(one)(us) + jax.lax.map(tangent_terms, us))
 
 
 def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_free=None,
            robust=0.0, lesion_weight=0.0, pitch_weight=0.0, slow_weight=0.0, orbit_weight=0.0,
            lyapunov_weight=0.0, regularity_weight=0.0, keep_weight=0.0, hold=(),
-           lyapunov_strides=LYAPUNOV_STRIDES):
+           lyapunov_strides=LYAPUNOV_STRIDES, radius_weight=0.0):
     """CMA-ES from unit-cube point `mean` (padded by `load_knobs`' rule if short); saves the best
     point (all `len(KNOBS)` knobs) to `out`. With `n_free`, only the first `n_free` knobs are
     searched (`ORIGINAL_KNOBS`: the search space of stages 1-6); the knobs named in `hold` are
@@ -488,7 +517,8 @@ def search(seconds, cost, generations, mean, sigma, seed, out, lesions=False, n_
     free = [i for i, k in enumerate(KNOBS[:n_free]) if k[0] not in hold]
     return cma_stage.run(evaluator(seconds, cost, lesions, robust, lesion_weight, pitch_weight,
                                    slow_weight, orbit_weight, lyapunov_weight,
-                                   regularity_weight, keep_weight, lyapunov_strides),
+                                   regularity_weight, keep_weight, lyapunov_strides,
+                                   radius_weight),
                          padded(mean), sigma, seed, generations, out, population=24,
                          free=free, start_competes=False, save_mean=True)
 
@@ -564,6 +594,9 @@ def main(argv=None):
     parser.add_argument("--lyapunov-strides", type=int, default=LYAPUNOV_STRIDES, metavar="N",
                         help="strides of --lyapunov-weight's tangent growth, from section "
                              f"{LYAPUNOV_START} (default {LYAPUNOV_STRIDES})")
+    parser.add_argument("--radius-weight", type=float, default=0.0, metavar="W",
+                        help="refinement cost + W x the sum over sections 12, 20, 30, 40 of "
+                             "relu(log(the stride map's largest |multiplier| / 0.97))")
     parser.add_argument("--regularity-weight", type=float, default=0.0, metavar="W",
                         help="refinement cost + W x relu(the joint angles' RMS change a period "
                              "over the last 5 periods - 0.5 deg) [deg] of the nominal rollout")
@@ -588,7 +621,7 @@ def main(argv=None):
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
                       args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,
                       args.lyapunov_weight, args.regularity_weight, args.keep_weight,
-                      args.lyapunov_strides)
+                      args.lyapunov_strides, args.radius_weight)
         return
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -603,7 +636,7 @@ def main(argv=None):
                        slow_weight=args.slow_weight, orbit_weight=args.orbit_weight,
                        lyapunov_weight=args.lyapunov_weight,
                        regularity_weight=args.regularity_weight, keep_weight=args.keep_weight,
-                       lyapunov_strides=args.lyapunov_strides,
+                       lyapunov_strides=args.lyapunov_strides, radius_weight=args.radius_weight,
                        hold=tuple(filter(None, args.hold.split(","))))
         export(third, out)
         return

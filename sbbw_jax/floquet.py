@@ -340,6 +340,51 @@ def tangent_growth(params: ModelParams, n_steps: int, start: int = 10, strides: 
     return growth, end.status
 
 
+def section_radii(params: ModelParams, n_steps: int, sections=(12, 20, 30, 40),
+                  krylov: int = 10, seed: int = 0):
+    """The stride map's largest |multiplier| at each of `sections` (increasing; t = k T) of
+    the walking start, traceable: the largest |Ritz value| of `krylov` Arnoldi steps
+    (`leading_ritz_radius`) on the section's stride JVP, i.e. `krylov` tangent strides a
+    section (ARPACK in `model_floquet` takes about 40). `n_steps` (static) is
+    `stride_steps(params)`. Returns (radii (len(sections),), the last section's status); run a
+    population through `jax.lax.map` (`tangent_growth`'s note)."""
+    state = mark_invalid(params, initial_state(params, "walking"))
+    key, radii, done = jax.random.PRNGKey(seed), [], 0
+    for k in sections:
+        state, done = advance(params, state, (k - done) * n_steps), k
+        z = section_vector(state)
+
+        def tangent(v, state=state, z=z):
+            with nx.forward_mode_tangents():
+                return jax.jvp(lambda y: stride_map(params, state, n_steps)(y)[0], (z,), (v,))[1]
+        v = jax.random.normal(jax.random.fold_in(key, k), z.shape, z.dtype)
+        radii.append(leading_ritz_radius(tangent, v, krylov))
+    return jnp.stack(radii), state.status
+
+
+def leading_ritz_radius(tangent, v, steps: int):
+    """The largest |eigenvalue| of the Hessenberg matrix of `steps` Arnoldi steps on the linear
+    map `tangent` ((n,) -> (n,)) from `v` (n,), Gram-Schmidt applied twice a step; traceable.
+    Exact once the Krylov space is invariant (steps >= n), an estimate of the spectral radius
+    below that, good when the leading multipliers are separated from the bulk."""
+    rows = jnp.arange(steps + 1)
+    basis = jnp.zeros((steps + 1, v.shape[0]), v.dtype).at[0].set(v / jnp.linalg.norm(v))
+    hessenberg = jnp.zeros((steps + 1, steps), v.dtype)
+
+    def arnoldi_step(j, carry):
+        basis, hessenberg = carry
+        w, h = tangent(basis[j]), jnp.zeros(steps + 1, v.dtype)
+        for _ in range(2):
+            c = jnp.where(rows <= j, basis @ w, 0.0)
+            w, h = w - c @ basis, h + c
+        norm = jnp.linalg.norm(w)
+        hessenberg = hessenberg.at[:, j].set(h.at[j + 1].set(norm))
+        return basis.at[j + 1].set(w / jnp.maximum(norm, jnp.finfo(v.dtype).tiny)), hessenberg
+
+    _, hessenberg = jax.lax.fori_loop(0, steps, arnoldi_step, (basis, hessenberg))
+    return jnp.max(jnp.abs(jnp.linalg.eigvals(hessenberg[:steps])))
+
+
 def mean_growth(walk, carry, z, v, strides: int, discard: int):
     """Power iteration along a trajectory: `walk(carry, z) -> (z', carry')` is one stride from
     section vector z (carry: what else the stride needs, taken from its own end); the tangent

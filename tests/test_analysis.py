@@ -155,6 +155,26 @@ def test_mean_growth_of_a_linear_stride_map_is_its_spectral_radius():
                                                 jnp.ones(6), 30, 10)[0]), 1.2, rtol=1e-6)
 
 
+def test_leading_ritz_radius_is_the_spectral_radius_once_the_krylov_space_is_whole():
+    """`floquet.section_radii`'s estimate: a non-normal map whose leading multipliers are a
+    complex pair of modulus 0.9 (then 0.5, 0.3, ...). 6 Arnoldi steps on 6 coordinates are
+    exact; on 60 coordinates whose other 56 multipliers are below 0.05, 6 steps (the 4 leading
+    ones and two of the bulk) are within 0.1 % (4 steps give 0.68-0.90 by the start vector)."""
+    rng = np.random.default_rng(5)
+
+    def rotation_pair(r, angle):
+        return r * np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    for size, steps, rtol in ((6, 6, 1e-6), (60, 6, 1e-3)):
+        d = np.diag(np.r_[0.0, 0.0, 0.5, 0.3, rng.uniform(-0.05, 0.05, size - 4)])
+        d[:2, :2] = rotation_pair(0.9, 1.1)
+        d[2, 3] = 0.4  # non-normal
+        t = rng.normal(size=(size, size))
+        a = jnp.asarray(t @ d @ np.linalg.inv(t))
+        radius = floquet.leading_ritz_radius(lambda v, a=a: a @ v,
+                                             jnp.asarray(rng.normal(size=size)), steps)
+        np.testing.assert_allclose(float(radius), 0.9, rtol=rtol)
+
+
 def test_plausible_cycles_discards_bounces():
     import sbbw_jax
     p = sbbw_jax.paper_params()

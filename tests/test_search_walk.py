@@ -178,6 +178,40 @@ def test_lyapunov_weight_adds_w_times_the_term_member_by_member(monkeypatch, tmp
     assert seen["lyapunov_weight"] == 20.0
 
 
+def test_radius_weight_adds_w_times_the_term_member_by_member(monkeypatch, tmp_path):
+    """`--radius-weight W`: the cost + W x `radius_term` of each member (beside the growth
+    term when both are asked for), and the option reaches the refinement."""
+    monkeypatch.setattr(search_walk.sbbw_jax, "simulate",
+                        lambda p, state, seconds: jax.numpy.zeros(()))  # no rollout
+    monkeypatch.setattr(search_walk, "radius_term",
+                        lambda p: p.cerebellum.gk[0] * 0 + jax.numpy.asarray(0.5))
+    monkeypatch.setattr(search_walk, "lyapunov_term",
+                        lambda p, strides: p.cerebellum.gk[0] * 0 + jax.numpy.asarray(0.25))
+    cost = lambda traj, p, targets: jax.numpy.asarray(-3.0)  # noqa: E731
+    u = jax.numpy.stack([search_walk.load_knobs(STAGE6)] * 2)
+    np.testing.assert_allclose(np.asarray(search_walk.evaluator(30.0, cost, radius_weight=4.0)(u)),
+                               [-1.0, -1.0])
+    both = search_walk.evaluator(30.0, cost, lyapunov_weight=4.0, radius_weight=4.0)(u)
+    np.testing.assert_allclose(np.asarray(both), [0.0, 0.0])
+    seen = {}
+    monkeypatch.setattr(search_walk, "search", lambda *a, **k: seen.update(k) or a[3])
+    monkeypatch.setattr(search_walk, "export", lambda *a: None)
+    search_walk.main(["--refine", str(STAGE6), "--radius-weight", "30", "--out", str(tmp_path)])
+    assert seen["radius_weight"] == 30.0
+
+
+def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
+    """`radius_term` sums relu(log(radius / 0.97)) over the sections: radii 0.9 and 1.1 at two
+    sections give log(1.1 / 0.97); a walk that is down costs `RADIUS_FALLEN` a section."""
+    p = search_walk.params_at(search_walk.load_knobs(STAGE6))
+    monkeypatch.setattr(search_walk.floquet, "section_radii",
+                        lambda params, n, sections, krylov: (jax.numpy.asarray([0.9, 1.1]), 0))
+    np.testing.assert_allclose(float(search_walk.radius_term(p)), np.log(1.1 / 0.97), rtol=1e-6)
+    monkeypatch.setattr(search_walk.floquet, "section_radii",
+                        lambda params, n, sections, krylov: (jax.numpy.asarray([0.9, 1.1]), 2))
+    assert float(search_walk.radius_term(p)) == search_walk.RADIUS_FALLEN * 4
+
+
 @pytest.mark.parametrize("name, record", [("walk", "2026-12-12-trunk-w50.npy"),
                                           ("walk_fow", "2026-12-12-emg-fow-w5.npy")])
 def test_each_shipped_set_is_its_knob_record_exported(name, record, tmp_path):
