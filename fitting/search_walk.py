@@ -536,12 +536,17 @@ SWING_TRAINABLES = [fit.Trainable(f"extensions.{name}")  # listed in changes.txt
                     for name in ("swing_synergy", "swing_phase", "swing_width")]
 
 
+def exported_params(u):
+    """The walking set `export` writes for unit-cube point `u`: `params_at` with `EXPORT_EPS`."""
+    return eqx.tree_at(lambda p: p.smoothing.eps, params_at(jnp.asarray(u)),
+                       jnp.asarray(EXPORT_EPS))
+
+
 def export(u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`; with
     `start_from` (a set name or file), its standing schedule and initiation pulse
     (`START_FIELDS`, found by the start-up searches after the walking knobs) are kept."""
-    params = eqx.tree_at(lambda p: p.smoothing.eps, params_at(jnp.asarray(u)),
-                         jnp.asarray(EXPORT_EPS))
+    params = exported_params(u)
     if start_from is not None:
         base = sbbw_jax.load_params(start_from)
         for field in START_FIELDS:

@@ -353,12 +353,9 @@ def section_radii(params: ModelParams, n_steps: int, sections=(12, 20, 30, 40),
     for k in sections:
         state, done = advance(params, state, (k - done) * n_steps), k
         z = section_vector(state)
-
-        def tangent(v, state=state, z=z):
-            with nx.forward_mode_tangents():
-                return jax.jvp(lambda y: stride_map(params, state, n_steps)(y)[0], (z,), (v,))[1]
         v = jax.random.normal(jax.random.fold_in(key, k), z.shape, z.dtype)
-        radii.append(leading_ritz_radius(tangent, v, krylov))
+        radii.append(leading_ritz_radius(
+            lambda w, state=state: _stride_jvp(params, state, n_steps, None, w), v, krylov))
     return jnp.stack(radii), state.status
 
 

@@ -1,8 +1,9 @@
 """Screen search candidates before the slow checks (notebook 2026-12-12-floquet.md, session
 12): each knob file's set as `search_walk.export` writes it (or a parameter file as it is), one
 30 s hard-mode walk (`assess_walk.walk_points`: issue 3's point 1 and 8 bounds), one line per
-file; with `--radii`, also `floquet.section_radii` at sections 12, 20, 30 and 40 (float32, the
-search's precision), a short Arnoldi run's stand-in for F1's ARPACK multipliers.
+file; with `--radii`, also `floquet.section_radii` at `search_walk.RADIUS_SECTIONS` (F1's 12,
+20, 30, 40; float32, the search's precision), a short Arnoldi run's stand-in for F1's ARPACK
+multipliers.
 
   python docs/notes/screen_walks.py [--radii] KNOBS.npy|SET.json|NAME [...]
 """
@@ -11,18 +12,13 @@ import argparse
 import pathlib
 import sys
 
-import equinox as eqx
 import jax
-import jax.numpy as jnp
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "fitting"))
 import assess_walk  # noqa: E402
 import search_walk  # noqa: E402
 
 import sbbw_jax  # noqa: E402
-from sbbw_jax import floquet  # noqa: E402
-
-SECTIONS = (12, 20, 30, 40)
 
 
 def loaded(path: str):
@@ -30,13 +26,14 @@ def loaded(path: str):
     `search_walk.export` writes it (walking fields only)."""
     if not path.endswith(".npy"):
         return sbbw_jax.load_params(path)
-    params = search_walk.params_at(jnp.asarray(search_walk.load_knobs(path)))
-    return eqx.tree_at(lambda p: p.smoothing.eps, params, jnp.asarray(search_walk.EXPORT_EPS))
+    return search_walk.exported_params(search_walk.load_knobs(path))
 
 
-@eqx.filter_jit
+@jax.jit
 def _radii(params):
-    return floquet.section_radii(params, floquet.stride_steps(search_walk.START), SECTIONS)
+    return search_walk.floquet.section_radii(
+        params, search_walk.floquet.stride_steps(search_walk.START), search_walk.RADIUS_SECTIONS,
+        search_walk.RADIUS_KRYLOV)
 
 
 def main(argv=None):
@@ -45,7 +42,8 @@ def main(argv=None):
     parser.add_argument("paths", nargs="+")
     args = parser.parse_args(argv)
     print("file | fell | speed [m/s] | max pitch [deg] | hip [N m] | stride RMS [deg]"
-          + (" | radii at " + "/".join(map(str, SECTIONS)) if args.radii else ""))
+          + (" | radii at " + "/".join(map(str, search_walk.RADIUS_SECTIONS))
+             if args.radii else ""))
     for path in args.paths:
         params = loaded(path)
         w = assess_walk.walk_points(params)
