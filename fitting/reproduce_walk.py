@@ -4,11 +4,15 @@
    docstring), then the standing schedule (`fitting/search_standing.py`, stages A, B) and the
    initiation pulse (`fitting/search_initiation.py`, stages A, B) of stage 6's set: the set
    shipped before session 5 (`stage6/walk.json`).
-2. Sessions 4-5 (`REFINEMENTS`, search_walk's docstring): gk_COM x4 on stage 6's knobs, two
-   `--refine` runs with the lesion term (`humanlike`, 20 s then 30 s), the initiation pulse
-   searched again for the second one's set (with stage 6's standing schedule), and a third
-   refinement that adds the trunk-pitch term. Its knobs exported with that pulse are the
-   shipped set's counterpart (`walk.json`).
+2. The refinements after stage 6 (`REFINEMENTS`, each from the previous one's best; search_walk's
+   docstring, the calibration and floquet notebooks): gk_COM x4 on stage 6's knobs, two runs
+   with the lesion term (`humanlike`, 20 s then 30 s) and the initiation pulse searched again
+   for the second one's set (with stage 6's standing schedule), the trunk-pitch term
+   (`trunk-w50`, the set shipped until session 13), the tangent-growth term from gk_COM x1.05
+   and the COM channel's F2 x1.15 (`lyapunov-c`), the regularity hinge (`regularity-c`, its
+   pulse searched at a quarter of the generations), and the stride map's radii with the keep
+   hinges (`radius-*`). The last one's knobs exported with the last pulse are the shipped
+   set's counterpart (`walk.json`).
 
 Writes each stage's knobs and cost history, the exported sets (`walk.json`, `changes.txt`,
 `standing.changes.txt`, `initiation.changes.txt`; `stage6/` and `lesion2-init/` for the
@@ -23,6 +27,7 @@ Usage: python fitting/reproduce_walk.py --out fitting/out/reproduce [--scale 1.0
 """
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import shutil
@@ -51,28 +56,59 @@ STAGES = (
     ("stage3-quality", 10.0, fit_walk.quality, 120, 0.04, 2),
     ("stage6-humanlike", 20.0, fit_walk.humanlike, 100, 0.03, 6),
 )
-COM_GAIN_STEP = ("gk1", 4.0)  # gk_COM x4 on stage 6's knobs (session 4, the lesion probe)
 ROBUST = 0.002  # search_walk --robust of every refinement
-# (name, horizon [s], generations, sigma, seed, lesion weight, pitch weight): the `humanlike`
-# refinements of sessions 4-5, each from the previous one's best; the initiation pulse is
-# searched again after the second (`PULSE_AFTER`).
+PRINTED = ("swing_GM", "swing_phase", "swing_width", "W_5_0")  # held: the printed structure
+REFINED_KNOBS = 36  # the knobs of sessions 4-5 (stage 6's 32 and 4 knee flexors)
+
+
+@dataclasses.dataclass(frozen=True)
+class Refinement:
+    """One `search_walk.py --refine` run of the chain (`humanlike` cost), from the previous
+    run's best with `scale` applied to it first, (knob, factor) pairs for `times_knob`."""
+
+    name: str
+    seconds: float  # horizon
+    generations: int
+    sigma: float
+    seed: int
+    options: dict  # `search_walk.search` keywords besides `robust` (the command's flags)
+    scale: tuple = ()
+    pulse: float = 0.0  # > 0: search the initiation pulse for this run's set, at this scale
+
+
+SESSION_4_5 = dict(n_free=REFINED_KNOBS, lesion_weight=5.0)
+RADIUS = dict(lesion_weight=5.0, regularity_weight=10.0, radius_weight=50.0, hold=PRINTED)
+# The refinements after stage 6, in the order run (search_walk's docstring; the floquet
+# notebook, sessions 9-12): sessions 4-5 (the lesion and trunk-pitch terms; `trunk-w50` was
+# the set shipped until session 13), then the growth, regularity and radius terms.
 REFINEMENTS = (
-    ("lesion-gk1x4-w5", 20.0, 15, 0.04, 11, 5.0, 0.0),
-    ("lesion-30s-w5", 30.0, 12, 0.02, 12, 5.0, 0.0),
-    ("trunk-w50", 30.0, 25, 0.02, 20, 5.0, 50.0),
+    Refinement("lesion-gk1x4-w5", 20.0, 15, 0.04, 11, SESSION_4_5, scale=(("gk1", 4.0),)),
+    Refinement("lesion-30s-w5", 30.0, 12, 0.02, 12, SESSION_4_5, pulse=1.0),
+    Refinement("trunk-w50", 30.0, 25, 0.02, 20, {**SESSION_4_5, "pitch_weight": 50.0}),
+    Refinement("lyapunov-c", 30.0, 20, 0.02, 92,
+               dict(lesion_weight=5.0, pitch_weight=50.0, lyapunov_weight=20.0,
+                    orbit_weight=2.0, hold=PRINTED), scale=(("gk1", 1.05), ("f2_com", 1.15))),
+    Refinement("regularity-c", 30.0, 20, 0.02, 93,
+               dict(lesion_weight=5.0, pitch_weight=50.0, lyapunov_weight=20.0,
+                    regularity_weight=10.0, hold=PRINTED), pulse=0.25),
+    Refinement("radius-r2", 30.0, 20, 0.01, 104, {**RADIUS, "pitch_weight": 50.0,
+                                                  "keep_weight": 2.0}),
+    Refinement("radius-r3", 30.0, 12, 0.005, 105, {**RADIUS, "pitch_weight": 50.0,
+                                                   "keep_weight": 3.0}),
+    Refinement("radius-r5", 30.0, 10, 0.005, 107, {**RADIUS, "pitch_weight": 100.0,
+                                                   "keep_weight": 3.0}),
 )
-PULSE_AFTER = "lesion-30s-w5"
-REFINED_KNOBS = 36  # the knobs searched by the refinements (stage 6's 32 and 4 knee flexors)
 
 
 def times_knob(knobs, name: str, factor: float) -> np.ndarray:
-    """Unit-cube knobs with the log-scale knob `name` multiplied by `factor`."""
+    """Unit-cube knobs with knob `name`'s value multiplied by `factor`."""
     i = [k[0] for k in search_walk.KNOBS].index(name)
-    if not search_walk.IS_LOG[i]:
-        raise ValueError(f"knob {name!r} is not on a log scale")
-    lo, hi = search_walk._scaled(search_walk.LOWER), search_walk._scaled(search_walk.UPPER)
+    lo, hi = search_walk._scaled(search_walk.LOWER)[i], search_walk._scaled(search_walk.UPPER)[i]
     knobs = np.array(knobs, dtype=float)
-    knobs[i] += np.log(factor) / (hi[i] - lo[i])
+    if search_walk.IS_LOG[i]:
+        knobs[i] += np.log(factor) / (hi - lo)
+    else:
+        knobs[i] = (factor * (lo + knobs[i] * (hi - lo)) - lo) / (hi - lo)
     return knobs
 
 
@@ -118,13 +154,13 @@ def main(argv=None):
         print(f"{name}: {stages[-1]['wall_s']:.0f} s, cost {stages[-1]['final_cost']:.4f}",
               file=sys.stderr, flush=True)
 
-    def start_up(folder: pathlib.Path, searches):
-        """The start-up searches on folder/walk.json; their set overwrites it."""
+    def start_up(folder: pathlib.Path, searches, scale: float):
+        """The start-up searches on folder/walk.json at `scale`; their set overwrites it."""
         for name, module, search in searches:
             start, base = time.time(), sbbw_jax.load_params(folder / "walk.json")
             sub = folder / name
             sub.mkdir(exist_ok=True)
-            module.export(base, search(base, sub, args.scale), folder, ship=False)
+            module.export(base, search(base, sub, scale), folder, ship=False)
             for stage in sorted(sub.glob("*.history.json")):
                 histories[f"{folder.name}-{name}-{stage.name.split('.')[0]}"] = \
                     json.loads(stage.read_text())
@@ -143,20 +179,24 @@ def main(argv=None):
     (out / "stage6").mkdir(exist_ok=True)
     search_walk.export(knobs, out / "stage6")
     start_up(out / "stage6", (("standing", search_standing, search_standing.search_both),
-                              ("initiation", search_initiation, search_initiation.search)))
-    knobs, pulse_from = times_knob(knobs, *COM_GAIN_STEP), out / "stage6" / "walk.json"
-    for name, seconds, generations, sigma, seed, lesion_weight, pitch_weight in REFINEMENTS:
-        n, start = max(1, round(generations * args.scale)), time.time()
-        knobs = search_walk.search(seconds, fit_walk.humanlike, n, knobs, sigma, seed,
-                                   out / f"{name}.npy", n_free=REFINED_KNOBS, robust=ROBUST,
-                                   lesion_weight=lesion_weight, pitch_weight=pitch_weight)
-        record(name, start, horizon_s=seconds, cost="humanlike", generations=n,
-               lesion_weight=lesion_weight, pitch_weight=pitch_weight)
-        if name == PULSE_AFTER:
-            folder = out / f"{name}-init"
+                              ("initiation", search_initiation, search_initiation.search)),
+             args.scale)
+    pulse_from = out / "stage6" / "walk.json"
+    for step in REFINEMENTS:
+        for name, factor in step.scale:
+            knobs = times_knob(knobs, name, factor)
+        n, start = max(1, round(step.generations * args.scale)), time.time()
+        knobs = search_walk.search(step.seconds, fit_walk.humanlike, n, knobs, step.sigma,
+                                   step.seed, out / f"{step.name}.npy", robust=ROBUST,
+                                   **step.options)
+        record(step.name, start, horizon_s=step.seconds, cost="humanlike", generations=n,
+               **{k: v for k, v in step.options.items() if k.endswith("_weight")})
+        if step.pulse:
+            folder = out / f"{step.name}-init"
             folder.mkdir(exist_ok=True)
             search_walk.export(knobs, folder, start_from=pulse_from)
-            start_up(folder, (("initiation", search_initiation, search_initiation.search),))
+            start_up(folder, (("initiation", search_initiation, search_initiation.search),),
+                     step.pulse * args.scale)
             pulse_from = folder / "walk.json"
     search_walk.export(knobs, out, start_from=pulse_from)
     shutil.copy(pulse_from.parent / "initiation.changes.txt", out / "initiation.changes.txt")

@@ -1,5 +1,6 @@
 """fitting/search_walk.py: knobs appended after the 32 of stages 1-6 keep old records' meaning."""
 
+import inspect
 import os
 import pathlib
 import subprocess
@@ -361,3 +362,21 @@ def test_hold_keeps_the_named_knobs_out_of_the_search(monkeypatch, tmp_path):
     assert [names[i] for i in seen["free"]] == [n for n in names[:36] if n != "gk1"]
     with pytest.raises(ValueError, match="unknown knob.*'nope'"):
         search_walk.main(["--refine", str(STAGE6), "--hold", "nope", "--out", str(tmp_path)])
+
+
+def test_reproduce_chain_scales_trunk_w50_into_the_lyapunov_c_start_record():
+    """`reproduce_walk.REFINEMENTS` runs `search` with its own keywords only, and its
+    `lyapunov-c` step scales the `trunk-w50` record into the start that run used (gk_COM x1.05
+    on a log knob, the COM channel's F2 0.6 -> 0.69 on a linear one)."""
+    import reproduce_walk
+
+    keywords = set(inspect.signature(search_walk.search).parameters)
+    for step in reproduce_walk.REFINEMENTS:
+        assert set(step.options) <= keywords, step.name
+    step = next(s for s in reproduce_walk.REFINEMENTS if s.name == "lyapunov-c")
+    knobs = search_walk.load_knobs(RECORDS / "2026-12-12-trunk-w50.npy")
+    for name, factor in step.scale:
+        knobs = reproduce_walk.times_knob(knobs, name, factor)
+    np.testing.assert_allclose(knobs, np.load(RECORDS / "2026-12-17-lyapunov-c-start.npy"),
+                               atol=1e-12)
+    assert abs(float(search_walk.params_at(knobs).cerebellum.f2[0]) - 0.69) < 1e-6

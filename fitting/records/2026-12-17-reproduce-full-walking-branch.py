@@ -1,5 +1,7 @@
 """The walking-knob branch of reproduce_walk.py after stage 6 (gk_COM x4, the three refinements),
-run beside the main process's start-up searches, which it does not depend on."""
+run beside the main process's start-up searches, which it does not depend on. Written against
+reproduce_walk.py at commit 636c887, whose REFINEMENTS were tuples (name, horizon, gens, sigma,
+seed, lesion weight, pitch weight)."""
 import json, pathlib, sys, time
 sys.path.insert(0, "fitting")
 import numpy as np
