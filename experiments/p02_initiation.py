@@ -9,6 +9,7 @@ Usage: python experiments/p02_initiation.py [--seconds 8] [--params FILE_OR_NAME
 import numpy as np
 
 from sbbw_jax import analysis, plotting, report
+from sbbw_jax.metrics import foot_landings, ground_contact
 
 
 def main(argv=None):
@@ -16,12 +17,11 @@ def main(argv=None):
     tr, m = analysis.walk(run.params, run.seconds, kind="standing")
     plotting.stick_figure(tr, run.params, run.figure_path("initiation_stick.png"), every_s=0.1)
     plotting.joint_angles(tr, m, run.figure_path("initiation_joint_angles.png"))
-    # cycle durations and per-cycle speeds of every complete cycle
-    gap = int(round(analysis_bounce(run) / run.params.config.dt))
+    # cycle durations and per-cycle speeds of every complete cycle, between right landings
+    # (`metrics.foot_landings`, as the steady-walk metrics count them)
     n = analysis.valid_length(tr)
-    on = tr["tactile"][:n, 0] > 0.5
-    from sbbw_jax.metrics import _bridge, _rising
-    strikes = _rising(_bridge(on[:, None], gap)[:, 0])
+    strikes = foot_landings(ground_contact(tr["tactile"][:n], run.params.config.dt),
+                            run.params)[0]
     t = tr["t"]
     durations = np.diff(t[strikes]).tolist()
     speeds = [(tr["com"][b, 0] - tr["com"][a, 0]) / (t[b] - t[a])
@@ -87,11 +87,6 @@ def speed_gap_ratio(speeds) -> float | None:
         return None
     ratio = float(np.median(increments[1:] / increments[:-1]))
     return ratio if 0 < ratio < 1 else None
-
-
-def analysis_bounce(run):
-    from sbbw_jax.metrics import BOUNCE_S
-    return BOUNCE_S
 
 
 if __name__ == "__main__":

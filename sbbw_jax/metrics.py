@@ -104,6 +104,20 @@ def _landings(on: np.ndarray, min_gap: int) -> np.ndarray:
     return np.asarray(kept[1:] if down_at_start else kept, dtype=int)
 
 
+def ground_contact(tactile: np.ndarray, dt: float) -> np.ndarray:
+    """Each foot on the ground (time x 2 bool) from `tactile` (time x 2), off-ground gaps up to
+    `BOUNCE_S` bridged (contact bounce)."""
+    return _bridge(tactile > 0.5, int(round(BOUNCE_S / dt)))
+
+
+def foot_landings(contact: np.ndarray, params: ModelParams) -> list[np.ndarray]:
+    """Sample indices of the right and the left foot's landings in `contact` (time x 2, from
+    `ground_contact`): its rising edges less re-landings within `RELANDING_FRACTION` of the
+    pattern generator's period (a foot that lifts and re-lands mid-stride, a toe scuff)."""
+    relanding = int(RELANDING_FRACTION / float(params.pattern.frequency) / params.config.dt)
+    return [_landings(contact[:, leg], relanding) for leg in (0, 1)]
+
+
 def _number(x):
     """A finite value as a Python float, anything else (None, NaN, inf) as None."""
     return float(x) if x is not None and np.isfinite(x) else None
@@ -275,11 +289,9 @@ def gait_metrics(trajectory, params: ModelParams) -> dict:
     stopped = np.flatnonzero(status != 0)
     n = int(stopped[0]) if stopped.size else len(t)
     weight = float(body_.total_mass(params.body) * params.body.gravity)
-    gap = int(round(BOUNCE_S / dt))
-    contact = _bridge(tr["tactile"][:n] > 0.5, gap)
-    touch = _bridge(tr["ground_force"][:n, :, 1] > 0, gap)
-    relanding = int(RELANDING_FRACTION / float(params.pattern.frequency) / dt)
-    strikes = [_landings(contact[:, leg], relanding) for leg in (0, 1)]
+    contact = ground_contact(tr["tactile"][:n], dt)
+    touch = _bridge(tr["ground_force"][:n, :, 1] > 0, int(round(BOUNCE_S / dt)))
+    strikes = foot_landings(contact, params)
     window = _window_metrics(tr, n, contact, touch, strikes, dt, weight)
     foot_force = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)
     torque = np.abs(tr["muscle_torque"][:n])

@@ -9,7 +9,13 @@ import pytest
 
 import sbbw_jax as sj
 from sbbw_jax.body import total_mass
-from sbbw_jax.metrics import PATHOLOGICAL_CRITERIA, gait_metrics, trajectory_to_numpy
+from sbbw_jax.metrics import (
+    PATHOLOGICAL_CRITERIA,
+    foot_landings,
+    gait_metrics,
+    ground_contact,
+    trajectory_to_numpy,
+)
 
 PARAMS = sj.paper_params()
 DT = PARAMS.config.dt
@@ -156,6 +162,10 @@ def test_a_foot_that_lifts_and_relands_mid_stride_is_one_landing():
     for key in ("cycles", "cycles_analyzed", "cadence_steps_per_min", "step_length_m",
                 "heel_first_fraction", "cycle_times_s"):
         assert m[key] == clean_m[key], key
+    landings = [foot_landings(ground_contact(g["tactile"], p.config.dt), p)
+                for g in (clean, relanding)]  # P2's cycle boundaries
+    np.testing.assert_array_equal(landings[1][0], landings[0][0])
+    assert len(landings[1][0]) == clean_m["cycles"] + 1
 
 
 @pytest.mark.parametrize("gap, heel_first, flat", [
