@@ -135,11 +135,23 @@ def main(argv=None):
                   "The multipliers are those of the whole stride map: plant, contact anchors "
                   "and the delay lines' history are its coordinates (sbbw_jax/floquet.py); "
                   "the pattern-generator phase is the section coordinate.",
-                  "The walk is a bounded attractor near a periodic orbit, not a hyperbolic "
-                  "limit cycle: its own stride-to-stride change stays at about 1 %, its "
-                  "local multiplier is a little above 1, and kicks grow to the attractor's "
-                  "spread or fell it (the kick rows; docs/notes/2026-12-12-floquet.md)."],
+                  kick_note(response, kicks["jitter"], verdict.endswith("stable limit cycle"))],
     })
+
+
+def kick_note(response, jitter, stable: bool) -> str:
+    """What the kick rows measured, and for a walk whose orbit is not stable, what that means."""
+    text = ("Kicks of the nominal walk along its leading directions (`floquet.orbit_response`, "
+            "median over directions): " + "; ".join(
+                f"{r['amplitude']:.1%} of |x|: {r['fell']}/{r['kicked']} fell, deviation "
+                f"{r['median_deviation_last_stride']:.2g} of |x| after the last stride"
+                for r in response)
+            + f"; the unkicked walk's stride-to-stride change is {np.median(jitter):.2g}.")
+    if not stable:
+        text += (" An orbit that is not stable under a walk that goes on is a bounded attractor "
+                 "near it: kicks grow to the attractor's spread or fell it "
+                 "(docs/notes/2026-12-12-floquet.md).")
+    return text
 
 
 if __name__ == "__main__":

@@ -8,19 +8,19 @@
    docstring, the calibration and floquet notebooks): gk_COM x4 on stage 6's knobs, two runs
    with the lesion term (`humanlike`, 20 s then 30 s) and the initiation pulse searched again
    for the second one's set (with stage 6's standing schedule), the trunk-pitch term
-   (`trunk-w50`, the set shipped until session 13), the tangent-growth term from gk_COM x1.05
+   (`trunk-w50`, the set shipped in sessions 5-12), the tangent-growth term from gk_COM x1.05
    and the COM channel's F2 x1.15 (`lyapunov-c`), the regularity hinge (`regularity-c`, its
    pulse searched at a quarter of the generations), and the stride map's radii with the keep
-   hinges (`radius-*`). The last one's knobs exported with the last pulse are the shipped
-   set's counterpart (`walk.json`).
+   hinges (`radius-*`; the last at radius weight 100, its own pulse searched in full). Its
+   knobs exported with its pulse are the shipped set's counterpart (`walk.json`).
 
 Writes each stage's knobs and cost history, the exported sets (`walk.json`, `changes.txt`,
-`standing.changes.txt`, `initiation.changes.txt`; `stage6/` and `lesion2-init/` for the
-intermediate ones), a plot of the cost curves against wall time (`cost_curves.png`) and
-`summary.json` (wall time per stage, final costs, distance of the rerun's knobs from
-`SHIPPED_KNOBS`, the shipped walking knobs, and from stage 6's record). A rerun finds a gait of
-the same kind, not the same bits (the search is chaotic). Assess the result with
-`python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
+`standing.changes.txt`, `initiation.changes.txt`; `stage6/` and `NAME-init/`, NAME each
+refinement whose pulse is searched, for the intermediate ones), a plot of the cost curves
+against wall time (`cost_curves.png`) and `summary.json` (wall time per stage, final costs,
+distance of the rerun's knobs from `SHIPPED_KNOBS`, the shipped walking knobs, and from stage
+6's record). A rerun finds a gait of the same kind, not the same bits (the search is chaotic).
+Assess the result with `python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
 
 Usage: python fitting/reproduce_walk.py --out fitting/out/reproduce [--scale 1.0]
   (`--scale` multiplies every stage's generation count; 0.05 is a smoke run.)
@@ -46,7 +46,7 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax import report  # noqa: E402
 
 RECORDS = pathlib.Path(__file__).parent / "records"
-SHIPPED_KNOBS = RECORDS / "2026-12-12-trunk-w50.npy"
+SHIPPED_KNOBS = RECORDS / "2026-12-20-radius-r6.npy"
 STAGE6_KNOBS = RECORDS / "2026-12-12-search-walk-stage6-humanlike.npy"
 
 # (name, horizon [s], cost, generations, sigma, seed): search_walk's docstring, stages 1-3, 6
@@ -79,8 +79,8 @@ class Refinement:
 SESSION_4_5 = dict(n_free=REFINED_KNOBS, lesion_weight=5.0)
 RADIUS = dict(lesion_weight=5.0, regularity_weight=10.0, radius_weight=50.0, hold=PRINTED)
 # The refinements after stage 6, in the order run (search_walk's docstring; the floquet
-# notebook, sessions 9-12): sessions 4-5 (the lesion and trunk-pitch terms; `trunk-w50` was
-# the set shipped until session 13), then the growth, regularity and radius terms.
+# notebook, sessions 9-13): sessions 4-5 (the lesion and trunk-pitch terms; `trunk-w50` was
+# the set shipped in sessions 5-12), then the growth, regularity and radius terms.
 REFINEMENTS = (
     Refinement("lesion-gk1x4-w5", 20.0, 15, 0.04, 11, SESSION_4_5, scale=(("gk1", 4.0),)),
     Refinement("lesion-30s-w5", 30.0, 12, 0.02, 12, SESSION_4_5, pulse=1.0),
@@ -97,6 +97,9 @@ REFINEMENTS = (
                                                    "keep_weight": 3.0}),
     Refinement("radius-r5", 30.0, 10, 0.005, 107, {**RADIUS, "pitch_weight": 100.0,
                                                    "keep_weight": 3.0}),
+    Refinement("radius-r6", 30.0, 15, 0.005, 108, {**RADIUS, "pitch_weight": 100.0,
+                                                   "keep_weight": 3.0, "radius_weight": 100.0},
+               pulse=1.0),
 )
 
 

@@ -1,4 +1,4 @@
-"""The exploratory gait search that produced the shipped `walk` set (2026-12-12).
+"""The exploratory gait search that produced the shipped `walk` set (2026-12-12 to 12-20).
 
 CMA-ES stages in a unit cube of knobs (log scale for the loop gains), population 24, hard
 mode, each generation one vmapped batch. Stages 1-6 searched the first 32 knobs
@@ -18,13 +18,21 @@ set:
 6. `--refine` stage 3, `fit_walk.humanlike`, 20 s, seed 6, sigma 0.03, 100 generations: the
    set shipped before session 5 (records/...-stage6-humanlike.npy). Stages 4-5 and the
    lesion-aware run (`--lesions`) were tried and not kept: docs/notes/2026-12-12-calibration.md.
-   The shipped set since session 5 continues from stage 6 (notebook, sessions 4-5): gk_COM x4
+   The set shipped in sessions 5-12 continues from stage 6 (notebook, sessions 4-5): gk_COM x4
    on stage 6's knobs (records/...-lesion-gk1x4-start.npy); `--refine` it with `humanlike`,
    20 s, seed 11, sigma 0.04, 15 generations, `--robust 0.002 --lesion-weight 5`
    (records/...-lesion-gk1x4-w5-notshipped.npy); `--refine` that over 30 s, seed 12, sigma
    0.02, 12 generations, same weights (records/...-lesion-30s-w5.npy); `--refine` that over
    30 s, seed 20, sigma 0.02, 25 generations, `--robust 0.002 --lesion-weight 5
-   --pitch-weight 50`: the shipped walking values (records/2026-12-12-trunk-w50.npy).
+   --pitch-weight 50`: its walking values (records/2026-12-12-trunk-w50.npy).
+   The set shipped since session 13 continues from those knobs (`fitting/reproduce_walk.py`'s
+   `REFINEMENTS` list every run's options; floquet notebook, sessions 9-13): gk_COM x1.05 and
+   the COM channel's F2 x1.15, the growth term (`lyapunov-c`), the regularity hinge
+   (`regularity-c`), then the radius term with the keep hinges (`radius-r2`, `r3`, `r5`) and
+   last `--refine records/2026-12-18-radius-r5-notshipped.npy --cost humanlike --seconds 30
+   --robust 0.002 --lesion-weight 5 --pitch-weight 100 --regularity-weight 10 --keep-weight 3
+   --radius-weight 100 --hold swing_GM,swing_phase,swing_width,W_5_0 --sigma3 0.005 --seed3
+   108 --stage3 15`: the shipped walking values (records/2026-12-20-radius-r6.npy; F1 0.944).
 8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
@@ -32,11 +40,13 @@ set:
 `--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
 the same vmapped batch. `--export ... --start-from SET` keeps SET's standing schedule and
-initiation pulse: records/2026-12-12-trunk-w50.npy exported `--start-from
-fitting/records/2026-12-12-lesion2-init-notshipped.json` (the pulse searched for
-records/...-lesion-30s-w5.npy; that set itself was not shipped) equals walk.json byte for
-byte; `--lesion-report KNOBS.npy ...` prints a record's cost, its lesion, pitch and slow terms
-and the lesioned and slow variants' fall times.
+initiation pulse: records/2026-12-20-radius-r6.npy exported `--start-from
+fitting/records/2026-12-20-radius-r6-init.json` (its own pulse: `fitting/search_initiation.py`
+stages A-B on the knobs exported with regularity-c's start,
+records/2026-12-18-regularity-c-init-notshipped.json) equals walk.json byte for byte (and the
+set shipped in sessions 5-12 was trunk-w50's record exported with the lesion2-init pulse);
+`--lesion-report KNOBS.npy ...` prints a record's cost, its lesion, pitch and slow terms and
+the lesioned and slow variants' fall times.
 `--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
 past 9 deg [rad], a margin below point 8's 10 deg bound (`fit_walk`'s own `pitch_over` hinge,
 weight 5 past 9.7 deg, is small against a 30 s `humanlike` cost).
@@ -44,7 +54,7 @@ From gk_COM x4 (records/...-lesion-gk1x4-start.npy) two runs (20 s, then 30 s: t
 below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --sigma3 0.02
 --seed3 12`) gave records/...-lesion-30s-w5.npy: a candidate (17 of 28), not shipped, because
 initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4); its
-`--pitch-weight 50` refinement (the command above) is the shipped set (session 5).
+`--pitch-weight 50` refinement (the command above) was shipped in session 5.
 `--slow-weight W` (session 6, point 3) adds W x `slow_term`: the fraction of `VARIANT_SECONDS`
 the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in the same vmapped
 batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
@@ -73,7 +83,8 @@ F1 0.967 but multipliers wandering 0.94-1.06 over sections 12-50: not shipped
 `--radius-weight W` (session 12, issue 4's acceptance 3) adds W x `radius_term`: the stride
 map's largest |multiplier| at F1's sections 12, 20, 30 and 40 past 0.97, each from 10 Arnoldi
 steps on the section's stride JVP (`floquet.section_radii`, within 0.01 of F1's ARPACK radii
-on four sets but one section of the shipped set's, 0.04; floquet notebook, session 12).
+on four sets but one section of trunk-w50's, 0.04; floquet notebook, session 12). With the
+weight raised to 100 from r5's knobs it found the set shipped since session 13 (session 13).
 `--hold NAME,...` (session 8) keeps the named knobs at the start's values in a refinement, e.g.
 `--hold swing_GM,swing_phase,swing_width` searches the printed structure's knobs, the last
 appended `W_5_0` (SO's REG entry) included, without the FOW extension.
@@ -338,8 +349,9 @@ def orbit_term(traj, params):
     """`--orbit-weight`'s term: relu(log10(mean of the last `ORBIT_STRIDES`
     `stride_differences` / `ORBIT_FLOOR`)), `ORBIT_FALLEN` if the rollout is down at its end. A
     gait on a stable periodic orbit (every Floquet multiplier inside the unit circle, issue 4)
-    has stride differences that decay geometrically to the rounding floor; the shipped gait's
-    stay at 0.1-0.4 (a bounded, weakly expanding attractor: docs/notes/2026-12-12-floquet.md)."""
+    has stride differences that decay geometrically to the rounding floor; trunk-w50's (shipped
+    in sessions 5-12) stay at 0.1-0.4 (a bounded, weakly expanding attractor:
+    docs/notes/2026-12-12-floquet.md)."""
     late = jnp.mean(stride_differences(traj, params)[-ORBIT_STRIDES:])
     term = jax.nn.relu(jnp.log10(late / ORBIT_FLOOR))
     return jnp.where(traj.status[-1] == 0, term, ORBIT_FALLEN)
@@ -374,7 +386,7 @@ LYAPUNOV_FALLEN = 2.0  # `lyapunov_term` of a walk that is down by the end of it
 def lyapunov_term(params, strides=LYAPUNOV_STRIDES):
     """`--lyapunov-weight`'s term: relu(log(`floquet.tangent_growth` / `LYAPUNOV_TARGET`)) of the
     walk from its walking start (sections `LYAPUNOV_START` to `LYAPUNOV_START` + `strides`),
-    `LYAPUNOV_FALLEN` if it falls. The shipped set's is about 1.1 (float32:
+    `LYAPUNOV_FALLEN` if it falls. trunk-w50's (shipped in sessions 5-12) is about 1.1 (float32:
     log(1.1 / 0.9) = 0.2); issue 4's acceptance 3 asks for every multiplier inside 1."""
     growth, status = floquet.tangent_growth(params, floquet.stride_steps(START), LYAPUNOV_START,
                                             strides, LYAPUNOV_DISCARD)
@@ -391,8 +403,9 @@ RADIUS_FALLEN = 1.0  # `radius_term` a section of a walk that is down by its las
 def radius_term(params):
     """`--radius-weight`'s term: the sum over `RADIUS_SECTIONS` of relu(log(radius /
     `RADIUS_TARGET`)), each the stride map's largest |multiplier| there (`floquet.section_radii`,
-    what F1 computes); `RADIUS_FALLEN` a section if the walk falls. The shipped set's radii are
-    1.13 / 1.18 / 1.10 / 1.06 (float32): a term of 0.49."""
+    what F1 computes); `RADIUS_FALLEN` a section if the walk falls. trunk-w50's radii (shipped
+    in sessions 5-12) are 1.13 / 1.18 / 1.10 / 1.06 (float32): a term of 0.49; the set shipped
+    since session 13 has 0.944 / 0.949 / 0.943 / 0.926: 0."""
     radii, status = floquet.section_radii(params, floquet.stride_steps(START), RADIUS_SECTIONS,
                                           RADIUS_KRYLOV)
     term = jnp.sum(jnp.nan_to_num(jax.nn.relu(jnp.log(radii / RADIUS_TARGET)), nan=RADIUS_FALLEN))

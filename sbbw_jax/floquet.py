@@ -319,10 +319,10 @@ def tangent_growth(params: ModelParams, n_steps: int, start: int = 10, strides: 
     section vector is carried `strides` strides by `jax.jvp` along the walk itself, rescaled to
     unit length after each stride; returns (exp of the mean log growth over the strides after
     the first `discard`, which turn it towards the leading direction; the end `status`). On a
-    periodic orbit this tends to the largest |Floquet multiplier|; on the shipped set's
-    near-periodic attractor, whose one-stride multipliers wander with the section, it averages
-    them (float64 and float32 within 0.03 of each other on four sets of session 7's gk_COM /
-    F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1: infinitesimally close
+    periodic orbit this tends to the largest |Floquet multiplier|; on a near-periodic
+    attractor (the session 5-12 set's), whose one-stride multipliers wander with the section,
+    it averages them (float64 and float32 within 0.03 of each other on four sets of session
+    7's gk_COM / F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1: infinitesimally close
     walks converge (a switch that moves by a step is not in it). `n_steps`
     (static) is `stride_steps(params)`; costs `start` strides and `strides` tangent strides,
     whose loops are compiled as one function (`forward_mode_tangents`); run a population
