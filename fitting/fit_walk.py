@@ -362,6 +362,27 @@ def humanlike_knee(traj, params, targets):
             + weighted_keep_terms(traj, params))
 
 
+KNEE_STOP_SCALE_NM = 10.0  # `knee_stop_torque`'s unit
+
+
+def knee_stop_torque(traj) -> jax.Array:
+    """Mean over the samples before a fall and both knees of the knee's range-of-motion stop
+    torque [`KNEE_STOP_SCALE_NM`]: how hard the stance knee is pressed into its extension stop,
+    graded where `knee_on_stop` (the time on it) and `knee_loading_short` are flat."""
+    alive = (traj.status == 0).astype(float)
+    torque = jnp.mean(jnp.abs(traj.limit_torque[:, :, 1]), axis=1)
+    return jnp.sum(alive * torque) / jnp.maximum(jnp.sum(alive), 1) / KNEE_STOP_SCALE_NM
+
+
+UNLOCK_WEIGHT = 5.0
+
+
+def humanlike_unlock(traj, params, targets):
+    """Session 13's cost: `humanlike_knee` plus `UNLOCK_WEIGHT` x `knee_stop_torque`, a slope
+    towards a stance knee off its extension stop (issue 3 point 8's time on a stop and GRF)."""
+    return humanlike_knee(traj, params, targets) + UNLOCK_WEIGHT * knee_stop_torque(traj)
+
+
 # Issue 3 point 4: the paper's best-matched muscles, each asked for r >= 0.6 (with a margin).
 EMG_MUSCLES = (GM, SO, BFS, IP)
 EMG_TARGET_R = 0.65

@@ -583,7 +583,7 @@ def main(argv=None):
     parser.add_argument("--refine", metavar="KNOBS.npy",
                         help="skip stages 1-2: refine from KNOBS with --cost over --seconds")
     parser.add_argument("--cost", choices=["quality", "steady", "humanlike", "humanlike_knee",
-                                         "humanlike_emg"],
+                                         "humanlike_emg", "humanlike_unlock"],
                         default="quality")
     parser.add_argument("--seconds", type=float, default=10.0, help="refinement horizon [s]")
     parser.add_argument("--stage3", type=int, default=100, help="refinement generations")

@@ -125,6 +125,29 @@ def test_emg_shortfall_aligns_the_human_cycle_at_the_runs_own_touch_downs():
     assert late > 0.5
 
 
+def test_knee_stop_torque_is_graded_on_the_stop_and_ignores_the_fall():
+    """`--cost humanlike_unlock`'s term: the knees' mean |stop torque| before the fall over
+    `KNEE_STOP_SCALE_NM`, proportional to how hard they press where the time on the stop is
+    not (a knee at 40 N m and one at 20 N m, both on the stop half the time)."""
+    import fit_walk  # noqa: PLC0415
+    import jax.numpy as jnp  # noqa: PLC0415
+
+    def traj(press_nm, fall_at=None):
+        limit = np.zeros((100, 2, 3))
+        limit[::2, :, 1] = -press_nm  # knees on their extension stop every other sample
+        limit[:, :, 0] = 500.0  # a hip stop: not the knee's term
+        status = np.zeros(100, int)
+        if fall_at is not None:
+            status[fall_at:] = 2
+            limit[fall_at:, :, 1] = -1e4  # after the fall: ignored
+        return types.SimpleNamespace(limit_torque=jnp.asarray(limit), status=jnp.asarray(status))
+
+    hard, soft = (float(fit_walk.knee_stop_torque(traj(f))) for f in (40.0, 20.0))
+    assert hard == pytest.approx(20.0 / fit_walk.KNEE_STOP_SCALE_NM, rel=1e-6)
+    assert soft == pytest.approx(hard / 2, rel=1e-6)
+    assert float(fit_walk.knee_stop_torque(traj(40.0, fall_at=50))) == pytest.approx(hard)
+
+
 def test_distance_and_up_stop_at_each_rollouts_fall():
     """The variants' outcome: distance up to the last sample before the fall, fraction up."""
     class Traj:  # two rollouts, COM at 1 m/s sampled every 0.5 s over 10 s; the second falls
