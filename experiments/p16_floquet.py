@@ -40,12 +40,15 @@ def along_orbit(params, sections):
     return [{"section": k, **floquet.model_floquet(one, strides=k + 1)[0]} for k in sections]
 
 
+STABLE = "computed: stable limit cycle"  # `orbit_verdict` of a stable orbit
+
+
 def orbit_verdict(rows):
     """F1's verdict from the nominal's `model_floquet` rows at each section (all valid): a
     stable orbit is periodic (residual < 10 %) and inside the circle at every section."""
     periodic = all((r["residual"] or 1) < 0.1 for r in rows)
     if periodic and all(r["stable"] for r in rows):
-        return "computed: stable limit cycle"
+        return STABLE
     if periodic:
         return "computed: unstable (largest |multiplier| > 1)"
     return "computed: orbit not periodic at a section (residual >= 10 %)"
@@ -135,7 +138,7 @@ def main(argv=None):
                   "The multipliers are those of the whole stride map: plant, contact anchors "
                   "and the delay lines' history are its coordinates (sbbw_jax/floquet.py); "
                   "the pattern-generator phase is the section coordinate.",
-                  kick_note(response, kicks["jitter"], verdict.endswith("stable limit cycle"))],
+                  kick_note(response, kicks["jitter"], verdict == STABLE)],
     })
 
 

@@ -322,8 +322,8 @@ def tangent_growth(params: ModelParams, n_steps: int, start: int = 10, strides: 
     periodic orbit this tends to the largest |Floquet multiplier|; on a near-periodic
     attractor (the session 5-12 set's), whose one-stride multipliers wander with the section,
     it averages them (float64 and float32 within 0.03 of each other on four sets of session
-    7's gk_COM / F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1: infinitesimally close
-    walks converge (a switch that moves by a step is not in it). `n_steps`
+    7's gk_COM / F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1:
+    infinitesimally close walks converge (a switch that moves by a step is not in it). `n_steps`
     (static) is `stride_steps(params)`; costs `start` strides and `strides` tangent strides,
     whose loops are compiled as one function (`forward_mode_tangents`); run a population
     through `jax.lax.map`, not `vmap` (a vmapped tangent loop is not, and ran 4x slower).
