@@ -79,6 +79,24 @@ def safe_divide(numerator, denominator, fallback=0.0):
     return jnp.where(nonzero, numerator / jnp.where(nonzero, denominator, 1.0), fallback)
 
 
+def gauss_jordan(a, b):
+    """x with a x = b for a (..., n, n), b (..., n, k): Gauss-Jordan elimination without
+    pivoting, unrolled (callers' matrices are diagonally dominant enough).
+
+    Written as n rank-one updates of the augmented matrix, it compiles to a few fused
+    elementwise kernels (no LAPACK call per step) and vectorizes over a vmapped batch.
+    """
+    n = a.shape[-1]
+    aug = jnp.concatenate([a, b], axis=-1)
+    rows = jnp.arange(n)[:, None]
+    for k in range(n):
+        pivot = aug[..., k:k + 1, :] / aug[..., k:k + 1, k:k + 1]
+        # Row k becomes the pivot row, the others lose their multiple of it: one elementwise
+        # select, so each elimination is a single fused kernel.
+        aug = jnp.where(rows == k, pivot, aug - aug[..., :, k:k + 1] * pivot)
+    return aug[..., n:]
+
+
 def einsum(subscripts: str, *operands):
     """`jnp.einsum` for the model's tiny contractions (explicit `->` output, each index once
     per operand), as one broadcast product and one sum; under `vmap` too where XLA compiles

@@ -7,19 +7,23 @@ trunk -pitch (measured from up), thigh `hip - pitch`, shank `thigh - knee`, foot
 
 Every point is the hip plus a sum of segment-fixed vectors rotated by their segment's absolute
 angle, p = hip + sum_s R(phi_s) w_s, and the angles are linear in q (phi = A q, `ANGLE_JACOBIAN`).
-So the kinematics are closed-form (`kinematics`): dp/dq = [I 0] + sum_s perp(R w_s) A_s,
-(dJ/dt) qd = -sum_s R(phi_s) w_s omega_s^2 and its qd-derivative
--2 sum_s R(phi_s) w_s omega_s A_s, with omega = A qd; no autodiff and one sin/cos per segment.
-`skeleton` spells out the same geometry joint by joint (for drawing and tests).
+In segment coordinates u = (hip x, hip y, phi) (`segment_coordinates`) a point's Jacobian is
+the hip's identity and perp(R(phi_s) w_s) for the segments on its chain, its velocity-product
+acceleration -sum_s R(phi_s) w_s omega_s^2, and no point of one leg depends on the other leg or
+on the trunk: so the equation of motion is written there, as `tree_matrix.TreeMatrix` blocks
+(`inertia`, `contact_force`, `joint_force` and their rates), in closed form with one sin/cos
+per segment. `skeleton` spells out the same geometry joint by joint (for drawing and tests).
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
 from . import _numerics as nx
 from .params import BodyParams
+from .tree_matrix import TreeMatrix
 
 N_POINTS = 11  # 7 segment COMs, then the 4 contact points
 
@@ -95,40 +99,79 @@ def segment_inertias(body: BodyParams) -> Float[Array, "7"]:
     return jnp.concatenate([body.inertia[:1], jnp.tile(body.inertia[1:], 2)])
 
 
-def point_vectors(body: BodyParams) -> Float[Array, "11 7 2"]:
-    """w[p, s]: the vector [m] in segment s's frame (unrotated) that segment s adds on the way
-    from the hip to point p (zero where s is not on that chain). Points as in `points`."""
+def leg_vectors(body: BodyParams) -> Float[Array, "5 3 2"]:
+    """w[p, s]: the vector [m] in the frame of leg segment s (thigh, shank, foot; unrotated)
+    that s adds on the way from the hip to leg point p (thigh COM, shank COM, foot COM, heel,
+    toe); zero where s is not on that chain."""
     zero = jnp.zeros((2,), body.heel.dtype)
     down = lambda length: jnp.stack([jnp.zeros_like(length), -length])  # noqa: E731
     thigh, shank = down(body.thigh_length), down(body.shank_length)
-    rows = [[down(-body.trunk_com_height)] + [zero] * 6]  # trunk COM: up from the hip
-
-    def leg(entries, leg_index):
-        row = [zero] * 7
-        for k, w in enumerate(entries):
-            row[1 + 3 * leg_index + k] = w
-        return row
-
-    for i in range(2):
-        rows += [leg([down(body.thigh_com_ratio * body.thigh_length)], i),
-                 leg([thigh, down(body.shank_com_ratio * body.shank_length)], i),
-                 leg([thigh, shank, body.foot_com], i)]
-    for i in range(2):
-        rows += [leg([thigh, shank, body.heel], i), leg([thigh, shank, body.toe], i)]
+    rows = [[down(body.thigh_com_ratio * body.thigh_length), zero, zero],
+            [thigh, down(body.shank_com_ratio * body.shank_length), zero],
+            [thigh, shank, body.foot_com],
+            [thigh, shank, body.heel],
+            [thigh, shank, body.toe]]
     return jnp.stack([jnp.stack(r) for r in rows])
 
 
-def _rotated_vectors(body: BodyParams, q):
-    """R(phi_s) w[p, s] (11, 7, 2) for the configuration q."""
-    angles = segment_angles(q)
+def _perp(v):
+    """v rotated by +90 deg (last axis (x, y)): d (R(phi) w) / d phi = perp(R(phi) w)."""
+    return jnp.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def segment_coordinates(q: Float[Array, "9"]) -> Float[Array, "9"]:
+    """u = (hip x, hip y, absolute segment angles (7,)), linear in q (so also for rates)."""
+    return jnp.concatenate([q[:2], segment_angles(q)])
+
+
+def joint_coordinates(u: Float[Array, "9"]) -> Float[Array, "9"]:
+    """q from segment coordinates u: the inverse of `segment_coordinates` (also linear)."""
+    trunk, legs = u[2], u[3:].reshape(2, 3)
+    thigh, shank, foot = legs[:, 0], legs[:, 1], legs[:, 2]
+    joints = jnp.stack([foot - shank, thigh - shank, thigh - trunk], axis=1)  # ankle, knee, hip
+    return jnp.concatenate([u[:2], -trunk[None], joints.reshape(-1)])
+
+
+class Kinematics(eqx.Module):
+    """Point positions and velocities, and the rotated segment vectors behind them.
+
+    Point order as in `points`: 7 segment COMs, then heel R, toe R, heel L, toe L. A leg point
+    is the hip plus `leg_arms` summed over the leg's segments; the trunk COM the hip plus
+    `trunk_arm`.
+    """
+
+    position: Float[Array, "11 2"]  # m
+    velocity: Float[Array, "11 2"]  # m/s
+    omega: Float[Array, "7"]  # segment angular velocities [rad/s]
+    trunk_arm: Float[Array, "2"]  # trunk COM relative to the hip [m]
+    leg_arms: Float[Array, "2 5 3 2"]  # [leg, point, segment]: R(phi_s) w[p, s] [m]
+
+
+def kinematics(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]) -> Kinematics:
+    """All point kinematics at (q, qd), in closed form (see the module docstring)."""
+    angles, omega = segment_angles(q), segment_angles(qd)
     c, s = jnp.cos(angles), jnp.sin(angles)
-    w = point_vectors(body).astype(q.dtype)
-    return jnp.stack([c * w[..., 0] - s * w[..., 1], s * w[..., 0] + c * w[..., 1]], axis=-1)
+    h = body.trunk_com_height
+    trunk_arm = jnp.stack([-s[0] * h, c[0] * h])
+    w = leg_vectors(body).astype(q.dtype)
+    cl, sl = c[1:].reshape(2, 1, 3), s[1:].reshape(2, 1, 3)
+    leg_arms = jnp.stack([cl * w[..., 0] - sl * w[..., 1], sl * w[..., 0] + cl * w[..., 1]],
+                         axis=-1)
+    leg_position = q[:2] + jnp.sum(leg_arms, axis=2)
+    leg_velocity = qd[:2] + jnp.sum(_perp(leg_arms) * omega[1:].reshape(2, 1, 3, 1), axis=2)
+
+    def ordered(trunk, legs):  # COMs (trunk, then each leg's), then the contact points
+        return jnp.concatenate([trunk[None], legs[:, :3].reshape(6, 2),
+                                legs[:, 3:].reshape(4, 2)])
+
+    return Kinematics(ordered(q[:2] + trunk_arm, leg_position),
+                      ordered(qd[:2] + _perp(trunk_arm) * omega[0], leg_velocity),
+                      omega, trunk_arm, leg_arms)
 
 
 def points(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "11 2"]:
     """Segment COMs (7) then contact points heel R, toe R, heel L, toe L [m]."""
-    return q[:2] + jnp.sum(_rotated_vectors(body, q), axis=1)
+    return kinematics(body, q, jnp.zeros_like(q)).position
 
 
 def total_mass(body: BodyParams):
@@ -141,32 +184,9 @@ def center_of_mass(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "2"]:
     return m @ skeleton(body, q).segment_com / jnp.sum(m)
 
 
-class Kinematics(eqx.Module):
-    """Point positions, velocities, Jacobians and velocity-product accelerations.
-
-    Point order as in `points`: 7 segment COMs, then heel R, toe R, heel L, toe L.
-    """
-
-    position: Float[Array, "11 2"]  # m
-    velocity: Float[Array, "11 2"]  # m/s
-    jacobian: Float[Array, "11 2 9"]  # d position / d q
-    bias_acceleration: Float[Array, "11 2"]  # (dJ/dt) qdot [m/s^2]
-    bias_jacobian: Float[Array, "11 2 9"]  # d bias_acceleration / d qdot [m/s]
-
-
-def kinematics(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]) -> Kinematics:
-    """All point kinematics at (q, qd), in closed form (see the module docstring)."""
-    rel = _rotated_vectors(body, q)  # (11, 7, 2)
-    perp = jnp.stack([-rel[..., 1], rel[..., 0]], axis=-1)  # d rel / d phi_s
-    angle_jac = jnp.asarray(ANGLE_JACOBIAN, q.dtype)
-    omega = nx.einsum("sq,q->s", angle_jac, qd)
-    base = jnp.asarray(np.eye(2, 9), q.dtype)  # the hip's (x, y) rows
-    position = q[:2] + nx.einsum("psk,s->pk", rel, jnp.ones(7, q.dtype))  # a dot under vmap
-    jacobian = base + nx.einsum("psk,sq->pkq", perp, angle_jac)
-    velocity = qd[:2] + nx.einsum("psk,s->pk", perp, omega)
-    bias = -nx.einsum("psk,s->pk", rel, omega**2)
-    bias_jacobian = -2 * nx.einsum("psk,s,sq->pkq", rel, omega, angle_jac)
-    return Kinematics(position, velocity, jacobian, bias, bias_jacobian)
+def point_jacobian(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "11 2 9"]:
+    """d points / d q (by forward-mode autodiff: for set-up, not for the step)."""
+    return jax.jacfwd(lambda x: points(body, x))(q)
 
 
 def _angle_jacobian() -> np.ndarray:
@@ -187,28 +207,111 @@ def _angle_jacobian() -> np.ndarray:
 ANGLE_JACOBIAN = _angle_jacobian()
 
 
-def mass_matrix_and_bias(body: BodyParams, kin: Kinematics):
-    """Mass matrix M (9, 9), velocity-product forces c (9,) with M qdd + c = Q, and their
-    velocity Jacobian d c / d qdot (9, 9)."""
-    m = segment_masses(body)
-    jac = kin.jacobian[:7]
-    angle_jac = jnp.asarray(ANGLE_JACOBIAN, dtype=jac.dtype)
-    mass = nx.einsum("i,ikq,ikr->qr", m, jac, jac)
-    mass = mass + nx.einsum("i,iq,ir->qr", segment_inertias(body), angle_jac, angle_jac)
-    bias = nx.einsum("i,ikq,ik->q", m, jac, kin.bias_acceleration[:7])
-    bias_jacobian = nx.einsum("i,ikq,ikr->qr", m, jac, kin.bias_jacobian[:7])
-    return mass, bias, bias_jacobian
+class Inertia(eqx.Module):
+    """The rigid body's equation M du/dt + c = Q in segment coordinates u (`tree_matrix`)."""
+
+    mass: TreeMatrix  # M [kg, kg m, kg m^2]
+    bias: Float[Array, "9"]  # velocity-product forces c [N, N m]
+    bias_rate: TreeMatrix  # d c / d u
+    gravity: Float[Array, "9"]  # generalized gravity force Q_g [N, N m]
 
 
-def gravity_force(body: BodyParams, kin: Kinematics) -> Float[Array, "9"]:
-    """Generalized gravity force Q_g (9,) [N, N m]."""
-    m = segment_masses(body)
-    return -body.gravity * nx.einsum("i,iq->q", m, kin.jacobian[:7, 1])
+def inertia(body: BodyParams, kin: Kinematics) -> Inertia:
+    """Mass matrix, bias forces and their velocity Jacobian, and gravity, in segment
+    coordinates. A COM i at hip + sum_s r_is (r_is = R(phi_s) w_is) has velocity
+    hip_dot + sum_s perp(r_is) omega_s and velocity-product acceleration -sum_s r_is omega_s^2,
+    so every term is a mass-weighted sum of r_is and of the Gram products of r and perp(r)
+    over each leg's three COMs."""
+    m_trunk, m_leg = body.mass[0], body.mass[1:]
+    total = total_mass(body)
+    arm, arm_perp = kin.trunk_arm, _perp(kin.trunk_arm)
+    omega_trunk, omega_leg = kin.omega[0], kin.omega[1:].reshape(2, 3)
+    com = kin.leg_arms[:, :3]  # (leg, COM i, segment s, xy): the COM of leg segment i is i
+    moment = nx.einsum("i,lisk->lsk", m_leg, com)  # sum_i m_i r_is (2, 3, 2)
+    gram = nx.einsum("i,lisk,litk->lst", m_leg, com, com)  # sum_i m_i r_is . r_it
+    cross = nx.einsum("i,litk,lisk->lts", m_leg, _perp(com), com)  # sum_i m_i perp(r_it) . r_is
+    dtype = arm.dtype
+
+    hub = jnp.stack([jnp.stack([total, 0.0 * total, m_trunk * arm_perp[0]]),
+                     jnp.stack([0.0 * total, total, m_trunk * arm_perp[1]]),
+                     jnp.stack([m_trunk * arm_perp[0], m_trunk * arm_perp[1],
+                                m_trunk * jnp.sum(arm**2) + body.inertia[0]])])
+    hub_leg = _hub_rows(jnp.swapaxes(_perp(moment), 1, 2))
+    mass = TreeMatrix(hub, hub_leg, jnp.swapaxes(hub_leg, 1, 2),
+                      gram + jnp.diag(body.inertia[1:]).astype(dtype))
+
+    bias_xy = -m_trunk * arm * omega_trunk**2 - nx.einsum("lsk,ls->k", moment, omega_leg**2)
+    bias = jnp.concatenate([bias_xy, jnp.zeros((1,), dtype),
+                            -nx.einsum("lts,ls->lt", cross, omega_leg**2).reshape(-1)])
+    bias_hub = jnp.pad((-2 * m_trunk * omega_trunk * arm)[:, None], ((0, 1), (2, 0)))
+    bias_rate = TreeMatrix(
+        bias_hub, _hub_rows(-2 * jnp.swapaxes(moment, 1, 2) * omega_leg[:, None, :]),
+        jnp.zeros((2, 3, 3), dtype), -2 * cross * omega_leg[:, None, :])
+
+    g = body.gravity
+    gravity = jnp.concatenate([jnp.stack([0.0 * g, -g * total, -g * m_trunk * arm_perp[1]]),
+                               (-g * moment[..., 0]).reshape(-1)])
+    return Inertia(mass, bias, bias_rate, gravity)
+
+
+def _hub_rows(xy_rows: Float[Array, "2 2 3"]) -> Float[Array, "2 3 3"]:
+    """A hub-leg block from its (hip x, hip y) rows per leg (the trunk row is zero)."""
+    return jnp.concatenate([xy_rows, jnp.zeros_like(xy_rows[:, :1])], axis=1)
+
+
+def contact_force(kin: Kinematics, force: Float[Array, "4 2"]) -> Float[Array, "9"]:
+    """Generalized force (segment coordinates) of forces [N] at the 4 contact points."""
+    per_leg = force.reshape(2, 2, 2)
+    arms = _perp(kin.leg_arms[:, 3:])  # (leg, heel/toe, segment, xy)
+    return jnp.concatenate([jnp.sum(force, axis=0), jnp.zeros((1,), force.dtype),
+                            nx.einsum("lpsk,lpk->ls", arms, per_leg).reshape(-1)])
+
+
+def contact_rate(kin: Kinematics, damping: Float[Array, "2 4 2"]) -> TreeMatrix:
+    """d (contact_force) / d u for d F_b / d v_a of point p = damping[a, p, b]: J^T D J, where
+    a contact point's Jacobian is the hip's identity and its leg's perp(r_ps)."""
+    d = jnp.transpose(damping, (1, 2, 0)).reshape(2, 2, 2, 2)  # (leg, point, b, a)
+    arms = _perp(kin.leg_arms[:, 3:])
+    d_arms = nx.einsum("lpba,lpta->lpbt", d, arms)
+    hub = jnp.pad(jnp.sum(d, axis=(0, 1)), ((0, 1), (0, 1)))
+    return TreeMatrix(hub, _hub_rows(jnp.sum(d_arms, axis=1)),
+                      jnp.pad(nx.einsum("lpsb,lpba->lsa", arms, d), ((0, 0), (0, 0), (0, 1))),
+                      nx.einsum("lpsb,lpbt->lst", arms, d_arms))
+
+
+def trunk_force(kin: Kinematics, force: Float[Array, "2"]) -> Float[Array, "9"]:
+    """Generalized force (segment coordinates) of a force [N] at the trunk COM."""
+    torque = jnp.sum(_perp(kin.trunk_arm) * force)
+    return jnp.concatenate([force, torque[None], jnp.zeros((6,), force.dtype)])
+
+
+# d (ankle, knee, hip) / d (trunk, thigh, shank, foot) of one leg (`joint_coordinates`).
+_LEG_JOINTS = np.array([[0.0, 0.0, -1.0, 1.0], [0.0, 1.0, -1.0, 0.0], [-1.0, 1.0, 0.0, 0.0]])
+
+
+def joint_force(torque: Float[Array, "2 3"]) -> Float[Array, "9"]:
+    """Generalized force (segment coordinates) of joint torques [N m] (legs x (ankle, knee,
+    hip)): E^T tau with E = d joint angles / d u."""
+    local = nx.einsum("jc,lj->lc", jnp.asarray(_LEG_JOINTS, torque.dtype), torque)
+    return jnp.concatenate([jnp.zeros((2,), torque.dtype), jnp.sum(local[:, :1], axis=0),
+                            local[:, 1:].reshape(-1)])
+
+
+def joint_rate(damping: Float[Array, "2 3 3"]) -> TreeMatrix:
+    """d (joint_force) / d u for d tau_j / d theta_dot_k = damping[leg, j, k]: E^T D E, which
+    ties each leg to the trunk (the hip angle is thigh minus trunk)."""
+    e = jnp.asarray(_LEG_JOINTS, damping.dtype)
+    local = nx.einsum("jc,ljd->lcd", e, nx.einsum("ljk,kd->ljd", damping, e))  # (2, 4, 4)
+    hub = jnp.pad(jnp.sum(local[:, :1, :1], axis=0), ((2, 0), (2, 0)))
+    return TreeMatrix(hub, jnp.pad(local[:, :1, 1:], ((0, 0), (2, 0), (0, 0))),
+                      jnp.pad(local[:, 1:, :1], ((0, 0), (0, 0), (2, 0))), local[:, 1:, 1:])
 
 
 def mechanical_energy(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]):
-    """Kinetic plus gravitational potential energy [J] (ground level y = 0)."""
+    """Kinetic plus gravitational potential energy [J] (ground level y = 0), from the
+    segments' COM and angular velocities."""
     kin = kinematics(body, q, qd)
-    mass = mass_matrix_and_bias(body, kin)[0]
-    potential = body.gravity * segment_masses(body) @ kin.position[:7, 1]
-    return 0.5 * qd @ mass @ qd + potential
+    m = segment_masses(body)
+    kinetic = 0.5 * (m @ jnp.sum(kin.velocity[:7] ** 2, axis=1)
+                     + segment_inertias(body) @ kin.omega**2)
+    return kinetic + body.gravity * m @ kin.position[:7, 1]

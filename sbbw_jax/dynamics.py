@@ -16,6 +16,7 @@ from . import body as body_
 from . import cerebellum, contact, joint_limits, muscles
 from .contact import ContactState
 from .params import ModelParams
+from .tree_matrix import TreeMatrix
 
 
 class ContinuousState(eqx.Module):
@@ -102,32 +103,46 @@ def plant_forces(params: ModelParams, y: ContinuousState, held: HeldInputs) -> P
     return _forces_and_damping(params, y, held)[0]
 
 
-def mass_form(t, y: ContinuousState, args):
-    """The plant as `M qdd = rhs`: returns `(M, rhs, d rhs / d qd, dy, forces)`; `dy` is dy/dt
-    except its `qd` field, which is left as zeros (the solver does the solve; see `solver`).
+class MassForm(eqx.Module):
+    """The velocity equation M du/dt = rhs in segment coordinates u =
+    `body.segment_coordinates(qd)` (a constant linear map of qd), with d rhs / d u."""
 
-    d rhs / d qd (9, 9) by the chain rule through the kinematics: contact J_c^T (dF/dv) J_c,
-    muscles -A diag(dF/d rate) A^T and joint stops diag(d tau / d theta_dot) per leg, minus the
-    velocity-product forces' d c / d qd (`body.mass_matrix_and_bias`).
+    mass: TreeMatrix
+    rhs: Float[Array, "9"]
+    rhs_rate: TreeMatrix
+
+    def acceleration(self) -> Float[Array, "9"]:
+        """qdd [m/s^2, rad/s^2]."""
+        return body_.joint_coordinates(self.mass.solve(self.rhs))
+
+    def velocity_increment(self, h) -> Float[Array, "9"]:
+        """qd1 - qd0 of one linearly-implicit step of size h [s]: (M - h d rhs/d u) du = h rhs."""
+        return body_.joint_coordinates((self.mass - self.rhs_rate.scale(h)).solve(h * self.rhs))
+
+
+def mass_form(t, y: ContinuousState, args):
+    """The plant as `M du/dt = rhs` in segment coordinates: returns `(MassForm, dy, forces)`;
+    `dy` is dy/dt except its `qd` field, which is left as zeros (the solver does the solve; see
+    `solver`).
+
+    d rhs / d u by the chain rule through the kinematics: contact J_c^T (dF/dv) J_c, muscles
+    E^T (-A diag(dF/d rate) A^T) E and joint stops E^T diag(d tau / d theta_dot) E per leg (E:
+    joint angles from segment angles), minus the velocity-product forces' d c / d u.
     """
     del t
     params, held = args
     forces, damping = _forces_and_damping(params, y, held)
     kin = forces.kinematics
-    mass, bias, bias_jacobian = body_.mass_matrix_and_bias(params.body, kin)
-    generalized = body_.gravity_force(params.body, kin)
-    generalized = generalized + nx.einsum("pk,pkq->q", forces.ground, kin.jacobian[7:])
-    joint_torque = (forces.muscle_torque + forces.limit_torque).reshape(-1)
-    generalized = generalized.at[3:].add(joint_torque)
-    generalized = generalized + held.push * kin.jacobian[0, 0]  # trunk COM, horizontal
-    contact_jac = kin.jacobian[7:]
+    inertia = body_.inertia(params.body, kin)
+    joint_torque = forces.muscle_torque + forces.limit_torque
+    push = body_.trunk_force(kin, jnp.stack([held.push, jnp.zeros_like(held.push)]))
+    rhs = (inertia.gravity - inertia.bias + body_.contact_force(kin, forces.ground)
+           + body_.joint_force(joint_torque) + push)
     arms = params.muscles.moment_arms
     joint_damping = (-nx.einsum("jm,lm,km->ljk", arms, damping.tension, arms)
                      + damping.limit[:, :, None] * jnp.eye(3, dtype=arms.dtype))
-    rate_jacobian = (nx.einsum("pbq,apb,par->qr", contact_jac, damping.ground, contact_jac)
-                     - bias_jacobian)
-    rate_jacobian = rate_jacobian.at[3:6, 3:6].add(joint_damping[0])
-    rate_jacobian = rate_jacobian.at[6:, 6:].add(joint_damping[1])
+    rhs_rate = (body_.contact_rate(kin, damping.ground) + body_.joint_rate(joint_damping)
+                - inertia.bias_rate)
     neural = params.config.neural
     derivative = ContinuousState(
         q=y.qd,
@@ -137,16 +152,16 @@ def mass_form(t, y: ContinuousState, args):
                     if neural else jnp.zeros_like(y.cerebellum)),
         phase=jnp.broadcast_to(params.pattern.frequency, y.phase.shape).astype(y.phase.dtype),
     )
-    return mass, generalized - bias, rate_jacobian, derivative, forces
+    return MassForm(inertia.mass, rhs, rhs_rate), derivative, forces
 
 
 def dynamics(t, y: ContinuousState, args) -> tuple[ContinuousState, PlantForces]:
     """dy/dt and the forces behind it; `args = (params, held)`."""
-    mass, rhs, _, derivative, forces = mass_form(t, y, args)
-    return eqx.tree_at(lambda d: d.qd, derivative, jnp.linalg.solve(mass, rhs)), forces
+    form, derivative, forces = mass_form(t, y, args)
+    return eqx.tree_at(lambda d: d.qd, derivative, form.acceleration()), forces
 
 
-# `solver.linearly_implicit_update` uses this to solve (M - h d rhs/d qd) dqd = h rhs per step.
+# `solver.linearly_implicit_update` uses this to take the step in segment coordinates.
 dynamics.mass_form = mass_form
 
 

@@ -8,9 +8,10 @@ treats the velocity equation linearly-implicitly and the rest explicitly:
 
 i.e. (M - h dQ/dqd) qdd = Q for M qdd = Q: exact for linear damping, first order overall.
 For a generic vector field `d qdd / d qd` comes from forward-mode autodiff; the model's
-`dynamics.mass_form` supplies M, Q and dQ/dqd itself (by the chain rule through the closed-form
-kinematics, with each force law differentiated on its own), which is the same matrix without
-nine tangents through the whole plant.
+`dynamics.mass_form` supplies M, Q and dQ/du itself in segment coordinates u (a constant linear
+map of qd; by the chain rule through the closed-form kinematics, with each force law
+differentiated on its own), which is the same step without nine tangents through the whole
+plant, solved block by block (`tree_matrix`).
 """
 
 from collections.abc import Callable
@@ -26,17 +27,18 @@ import jax.tree_util as jtu
 def linearly_implicit_update(dynamics: Callable, t0, t1, y0, args):
     """One step of size t1 - t0; `dynamics(t, y, args) -> (dy, aux)`, y with fields q, qd.
 
-    If `dynamics` has a `mass_form` attribute, `(t, y, args) -> (M, rhs, d rhs/d qd, dy, aux)`
-    with M qdd = rhs (as `dynamics.dynamics` has), the step solves (M - h d rhs/d qd) dqd =
-    h rhs: the same update, with one 9 x 9 factorization instead of two and no M^-1 d rhs/d qd.
+    If `dynamics` has a `mass_form` attribute, `(t, y, args) -> (form, dy, aux)` with
+    `form.velocity_increment(h)` the solution dqd of (M - h d rhs/d qd) dqd = h rhs for M qdd =
+    rhs (as `dynamics.dynamics` has, in its own velocity coordinates): the same update, with one
+    factorization instead of two and no M^-1 d rhs/d qd.
 
     Returns `(y1, aux)` where aux is `dynamics`' second output at (t0, y0).
     """
     h = t1 - t0
     mass_form = getattr(dynamics, "mass_form", None)
     if mass_form is not None:
-        mass, r, r_qd, dy, aux = mass_form(t0, y0, args)
-        qd1 = y0.qd + _solve(mass - h * r_qd, h * r)
+        form, dy, aux = mass_form(t0, y0, args)
+        qd1 = y0.qd + form.velocity_increment(h)
     else:
         basis = jnp.eye(y0.qd.shape[0], dtype=y0.qd.dtype)
 
@@ -49,25 +51,6 @@ def linearly_implicit_update(dynamics: Callable, t0, t1, y0, args):
     y1 = jtu.tree_map(lambda a, b: a + h * b, y0, dy)
     y1 = eqx.tree_at(lambda y: (y.q, y.qd), y1, (y0.q + h * qd1, qd1))
     return y1, aux
-
-
-def _solve(a, b):
-    """x with a x = b, by Gauss-Jordan elimination without pivoting, unrolled.
-
-    For a = M - h d rhs/d qd: M is symmetric positive definite and the damping terms only add
-    to its diagonal dominance at h = dt, so no pivoting is needed. Written as n rank-one updates
-    of the augmented matrix, it compiles to a few fused elementwise kernels (no LAPACK call per
-    step) and vectorizes over a vmapped batch.
-    """
-    n = a.shape[-1]
-    aug = jnp.concatenate([a, b[:, None]], axis=1)
-    rows = jnp.arange(n)[:, None]
-    for k in range(n):
-        pivot = aug[k] / aug[k, k]
-        # Row k becomes the pivot row, the others lose their multiple of it: one elementwise
-        # select, so each elimination is a single fused kernel.
-        aug = jnp.where(rows == k, pivot[None, :], aug - aug[:, k:k + 1] * pivot[None, :])
-    return aug[:, n]
 
 
 class LinearlyImplicitEuler(diffrax.AbstractSolver):

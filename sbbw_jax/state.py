@@ -56,7 +56,7 @@ def _base_velocity(params: ModelParams, q, joint_speeds, stance: int, solve_stan
     With `solve_stance`, the stance leg's joint speeds are solved too, for hip velocity
     (hip_speed, 0) and a stance foot exactly at rest.
     """
-    jac = body_.kinematics(params.body, q, jnp.zeros(9)).jacobian
+    jac = body_.point_jacobian(params.body, q)
     foot = jac[7 + 2 * stance: 9 + 2 * stance].reshape(4, 9)  # heel and toe (x, y)
     qd = jnp.zeros(9).at[3:].set(jnp.asarray(joint_speeds).reshape(-1))
     if solve_stance:

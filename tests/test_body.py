@@ -8,8 +8,9 @@ import pytest
 
 import sbbw_jax
 from sbbw_jax import body
-from sbbw_jax.dynamics import HeldInputs, dynamics, vector_field
 from sbbw_jax.contact import ContactState
+from sbbw_jax.dynamics import HeldInputs, dynamics, vector_field
+from sbbw_jax.tree_matrix import TreeMatrix
 
 from helpers import SWING_SPEEDS, airborne, total_energy
 
@@ -17,6 +18,79 @@ from helpers import SWING_SPEEDS, airborne, total_energy
 def test_angle_jacobian_matches_autodiff():
     q = jnp.asarray(np.random.default_rng(0).normal(size=9))
     np.testing.assert_allclose(jax.jacfwd(body.segment_angles)(q), body.ANGLE_JACOBIAN)
+
+
+SEGMENT_JACOBIAN = np.vstack([np.eye(2, 9), body.ANGLE_JACOBIAN])  # d u / d q
+
+
+def _random_configuration(seed):
+    rng = np.random.default_rng(seed)
+    return jnp.asarray(rng.normal(scale=0.5, size=9)), jnp.asarray(rng.normal(size=9))
+
+
+def test_segment_coordinates_invert_and_are_linear():
+    q, qd = _random_configuration(1)
+    np.testing.assert_allclose(body.joint_coordinates(body.segment_coordinates(q)), q,
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(body.segment_coordinates(q), SEGMENT_JACOBIAN @ q, atol=1e-15)
+
+
+def test_kinematics_match_skeleton_and_autodiff(params):
+    """Positions equal the joint-by-joint skeleton; velocities d points / d q qd."""
+    q, qd = _random_configuration(2)
+    kin = body.kinematics(params.body, q, qd)
+    sk = body.skeleton(params.body, q)
+    np.testing.assert_allclose(kin.position[:7], sk.segment_com, atol=1e-14)
+    np.testing.assert_allclose(kin.position[7:].reshape(2, 2, 2),
+                               jnp.stack([sk.heel, sk.toe], axis=1), atol=1e-14)
+    np.testing.assert_allclose(kin.velocity, body.point_jacobian(params.body, q) @ qd, atol=1e-13)
+
+
+def test_mass_matrix_is_the_kinetic_energy_of_the_segments(params):
+    """S^T M_u S equals sum_i m_i J_i^T J_i + I_i A_i^T A_i from autodiff Jacobians, and
+    1/2 qd^T M qd the kinetic energy from the segments' velocities."""
+    q, qd = _random_configuration(3)
+    kin = body.kinematics(params.body, q, qd)
+    mass = np.asarray(body.inertia(params.body, kin).mass.dense())
+    jac = np.asarray(body.point_jacobian(params.body, q))[:7]
+    m, inertia, angles = (np.asarray(body.segment_masses(params.body)),
+                          np.asarray(body.segment_inertias(params.body)), body.ANGLE_JACOBIAN)
+    want = (np.einsum("i,ikq,ikr->qr", m, jac, jac)
+            + np.einsum("i,iq,ir->qr", inertia, angles, angles))
+    np.testing.assert_allclose(SEGMENT_JACOBIAN.T @ mass @ SEGMENT_JACOBIAN, want,
+                               rtol=1e-13, atol=1e-13 * np.abs(want).max())
+    kinetic = body.mechanical_energy(params.body, q, qd) - params.body.gravity * (
+        m @ kin.position[:7, 1])
+    np.testing.assert_allclose(0.5 * qd @ want @ qd, kinetic, rtol=1e-13)
+
+
+def test_generalized_forces_do_the_virtual_work(params):
+    """Q . u_dot equals the power of the forces: contact forces on the contact points' velocities,
+    joint torques on the joint rates, a force at the trunk COM on its velocity."""
+    q, qd = _random_configuration(4)
+    kin = body.kinematics(params.body, q, qd)
+    u_dot = body.segment_coordinates(qd)
+    rng = np.random.default_rng(5)
+    force, torque, push = (jnp.asarray(rng.normal(size=s)) for s in [(4, 2), (2, 3), (2,)])
+    np.testing.assert_allclose(body.contact_force(kin, force) @ u_dot,
+                               jnp.sum(force * kin.velocity[7:]), rtol=1e-13)
+    np.testing.assert_allclose(body.joint_force(torque) @ u_dot,
+                               jnp.sum(torque * body.joint_angles(qd)), rtol=1e-13)
+    np.testing.assert_allclose(body.trunk_force(kin, push) @ u_dot, push @ kin.velocity[0],
+                               rtol=1e-13)
+
+
+def test_tree_matrix_solve_matches_dense_solve():
+    rng = np.random.default_rng(6)
+    blocks = [rng.normal(size=s) for s in [(3, 3), (2, 3, 3), (2, 3, 3), (2, 3, 3)]]
+    blocks[0] += 6 * np.eye(3)
+    blocks[3] += 6 * np.eye(3)
+    matrix = TreeMatrix(*(jnp.asarray(b) for b in blocks))
+    dense = np.asarray(matrix.dense())
+    assert np.all(dense[3:6, 6:] == 0) and np.all(dense[6:, 3:6] == 0)
+    b = rng.normal(size=9)
+    np.testing.assert_allclose(matrix.solve(jnp.asarray(b)), np.linalg.solve(dense, b),
+                               rtol=1e-12)
 
 
 def test_joint_sign_conventions(params):

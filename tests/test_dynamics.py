@@ -12,11 +12,13 @@ from sbbw_jax import body, contact
 from sbbw_jax.dynamics import HeldInputs, mass_form
 from sbbw_jax.step import step
 
+SEGMENT_JACOBIAN = np.vstack([np.eye(2, 9), body.ANGLE_JACOBIAN])  # d u / d q
+
 
 @pytest.mark.parametrize("hard", [True, False])
 @pytest.mark.parametrize("kind", ["walking", "standing"])
 def test_velocity_jacobian_matches_forward_mode(params, hard, kind):
-    """d rhs / d qd by the chain rule equals forward-mode autodiff of the whole rhs, at states
+    """d rhs / d u by the chain rule equals forward-mode autodiff of the whole rhs, at states
     along 0.4 s of a rollout (contact sticking and slipping, muscles, joint stops)."""
     params = sbbw_jax.with_config(params, hard=hard)
     state = sbbw_jax.initial_state(params, kind)
@@ -29,11 +31,12 @@ def test_velocity_jacobian_matches_forward_mode(params, hard, kind):
         held = HeldInputs(jnp.full((2, 9), 0.05), state.previous_estimate, anchors,
                           jnp.asarray(3.0))
 
-        def rhs(qd):
-            return mass_form(0.0, eqx.tree_at(lambda y: y.qd, plant, qd), (params, held))
+        def form(qd):
+            return mass_form(0.0, eqx.tree_at(lambda y: y.qd, plant, qd), (params, held))[0]
 
-        closed_form = rhs(plant.qd)[2]
-        forward = jax.jacfwd(lambda qd: rhs(qd)[1])(plant.qd)
+        # d rhs / d qd = (d rhs / d u) (d u / d qd), u the segment coordinates.
+        closed_form = form(plant.qd).rhs_rate.dense() @ SEGMENT_JACOBIAN
+        forward = jax.jacfwd(lambda qd: form(qd).rhs)(plant.qd)
         np.testing.assert_allclose(closed_form, forward, rtol=1e-12,
                                    atol=1e-12 * float(jnp.abs(forward).max()))
         state = advance(state)
