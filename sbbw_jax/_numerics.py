@@ -7,7 +7,6 @@ the argument); as `width -> 0` both converge to the hard versions, which are use
 `hard=True`.
 """
 
-import contextlib
 import functools
 import string
 
@@ -105,35 +104,12 @@ def einsum(subscripts: str, *operands):
     For one environment each dot would be a library call and a kernel of its own per step,
     where the product and sum fuse with their neighbours, and a dot keeps XLA from compiling a
     rollout's loop as one function. In XLA's default runtime a vmapped batch runs the dot
-    faster than the batched reduction (docs/notes/performance.md, v4, v11). Derivatives are
-    `jnp.einsum`'s (products and sums in `forward_mode_tangents`). Equal to `jnp.einsum` up to
-    roundoff (the order of summation).
+    faster than the batched reduction (docs/notes/performance.md, v4, v11). The tangents (and
+    so reverse mode's transposes) are products and sums too where loops are compiled as one
+    function, so a tangent rollout's loop is as well (performance.md, sessions 9 and 14), and
+    `jnp.einsum`s elsewhere. Equal to `jnp.einsum` up to roundoff (the order of summation).
     """
     return _einsum(subscripts.replace(" ", ""))(*operands)
-
-
-_forward_mode = False  # read while a tangent rule is traced: `forward_mode_tangents`
-
-
-@contextlib.contextmanager
-def forward_mode_tangents():
-    """Trace forward-mode derivatives (`jax.jvp`, `jax.jacfwd`) inside this context: the
-    einsums' tangents are then products and sums too, so a tangent rollout has no dot and XLA
-    compiles its loop as one function (one stride's JVP, float64: 83 ms against 278 ms,
-    docs/notes/performance.md, session 9).
-
-    The switch acts when the rule is traced, so enter it inside the jitted function. Keep
-    reverse mode out of it: the transposed products and sums run slower than dots in XLA's
-    default runtime, where the backward loop stays (2 s gradient 3.7 s against 2.4 s). The
-    values are the same up to roundoff (the order of summation), the primal's too (the step's
-    own force Jacobians are JVPs).
-    """
-    global _forward_mode
-    previous, _forward_mode = _forward_mode, True
-    try:
-        yield
-    finally:
-        _forward_mode = previous
 
 
 def _product_and_sum(subscripts, *operands):
@@ -182,7 +158,8 @@ def _einsum(subscripts):
                 others = [j for j in range(len(primals)) if j != i]
                 spec = ",".join([inputs[i]] + [inputs[j] for j in others]) + "->" + output
                 operands = [t, *[primals[j] for j in others]]
-                tangent = tangent + (_product_and_sum(spec, *operands) if _forward_mode
+                tangent = tangent + (_product_and_sum(spec, *operands)
+                                     if _xla_cpu.hoisting_enabled()
                                      else jnp.einsum(spec, *operands, optimize=False))
         return out, tangent
 

@@ -23,8 +23,8 @@ under a small enough perturbation), so these are the discrete map's multipliers;
 perturbation does by moving a switch by whole steps is not in them
 (docs/notes/2026-12-12-floquet.md).
 
-The tangent products are traced in `_numerics.forward_mode_tangents`, which compiles their loop
-as one function (a stride's JVP at 1.9x the forward stride). `tangent_growth` carries one
+The tangent loops are compiled as one function (the einsums' tangents are products and sums,
+`_numerics.einsum`: a stride's JVP at 1.9x the forward stride). `tangent_growth` carries one
 tangent along the walk itself instead of around a section: the largest Lyapunov multiplier a
 stride, cheap and traceable enough for a search's cost.
 
@@ -41,7 +41,6 @@ import jax.tree_util as jtu
 import numpy as np
 from scipy.sparse.linalg import ArpackError, LinearOperator, eigs
 
-from . import _numerics as nx
 from .constants import STATUS_INVALID, STATUS_OK
 from .delays import DelayLine
 from .dynamics import ContinuousState
@@ -65,12 +64,10 @@ def multipliers(map_fn, x0, jvp_fn=None, k: int = N_MULTIPLIERS) -> np.ndarray:
     x0 = jnp.asarray(x0)
     size = x0.shape[0]
     if size <= DENSE_MAX:
-        with nx.forward_mode_tangents():
-            return sort_eigenvalues(np.linalg.eigvals(np.asarray(jax.jacfwd(map_fn)(x0))))
+        return sort_eigenvalues(np.linalg.eigvals(np.asarray(jax.jacfwd(map_fn)(x0))))
     if jvp_fn is None:
         def jvp_fn(v):
-            with nx.forward_mode_tangents():
-                return jax.jvp(map_fn, (x0,), (v,))[1]
+            return jax.jvp(map_fn, (x0,), (v,))[1]
 
     def matvec(v):
         return np.asarray(jvp_fn(jnp.asarray(v.ravel(), x0.dtype)), np.float64)
@@ -170,9 +167,8 @@ def _sections(params: ModelParams, n: int, strides: int):
 @eqx.filter_jit
 def _stride_jvp(params: ModelParams, state: ModelState, n: int, horizon, v):
     """dP/dz v at `state`'s section vector (one member)."""
-    with nx.forward_mode_tangents():  # the tangent loop compiled as one function
-        return jax.jvp(lambda z: stride_map(params, state, n, horizon)(z)[0],
-                       (section_vector(state),), (v,))[1]
+    return jax.jvp(lambda z: stride_map(params, state, n, horizon)(z)[0],
+                   (section_vector(state),), (v,))[1]
 
 
 def _member_multipliers(params: ModelParams, state: ModelState, n: int, horizon):
@@ -325,7 +321,7 @@ def tangent_growth(params: ModelParams, n_steps: int, start: int = 10, strides: 
     7's gk_COM / F2 scan, docs/notes/2026-12-12-floquet.md, session 9). Below 1:
     infinitesimally close walks converge (a switch that moves by a step is not in it). `n_steps`
     (static) is `stride_steps(params)`; costs `start` strides and `strides` tangent strides,
-    whose loops are compiled as one function (`forward_mode_tangents`); run a population
+    whose loops are compiled as one function (`_numerics.einsum`); run a population
     through `jax.lax.map`, not `vmap` (a vmapped tangent loop is not, and ran 4x slower).
     """
     state = advance(params, mark_invalid(params, initial_state(params, "walking")),
@@ -390,8 +386,7 @@ def mean_growth(walk, carry, z, v, strides: int, discard: int):
     For a linear map z -> A z this tends to A's spectral radius."""
     def body(state, _):
         carry, z, v = state
-        with nx.forward_mode_tangents():
-            z2, dz, carry2 = jax.jvp(lambda y: walk(carry, y), (z,), (v,), has_aux=True)
+        z2, dz, carry2 = jax.jvp(lambda y: walk(carry, y), (z,), (v,), has_aux=True)
         norm = jnp.linalg.norm(dz)
         return (carry2, z2, dz / norm), jnp.log(norm)
 

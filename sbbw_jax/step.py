@@ -12,6 +12,7 @@ import jax.numpy as jnp
 import jax.tree_util as jtu
 from jaxtyping import Array, Float, Int
 
+from . import _numerics as nx
 from . import body as body_
 from . import cerebellum, contact, extensions, pattern_generator, reflex, standing
 from .constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
@@ -56,7 +57,7 @@ def _delay_steps(params: ModelParams):
     afferent = jnp.concatenate([jnp.tile(d.afferent, 2), d.vestibular[None],
                                 jnp.broadcast_to(d.tactile, (2,))]) / dt
     efferent = jnp.concatenate([jnp.tile(d.efferent, 2), jnp.zeros(3)]) / dt
-    motor = jnp.tile(d.muscle_joint @ d.efferent, 2) / dt
+    motor = jnp.tile(nx.einsum("mj,j->m", d.muscle_joint, d.efferent), 2) / dt
     return afferent, efferent, motor, d.cortical / dt
 
 
@@ -180,7 +181,8 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
     weights = body_.segment_masses(params.body) / body_.total_mass(params.body)
     out = StepOutput(
         t=state.t, q=q, qd=qd,
-        com=weights @ kin.position[:7], com_velocity=weights @ kin.velocity[:7],
+        com=nx.einsum("s,sk->k", weights, kin.position[:7]),
+        com_velocity=nx.einsum("s,sk->k", weights, kin.velocity[:7]),
         contact_position=kin.position[7:], ground_force=forces.ground, tactile=tactile,
         pulses=u_pg, cerebellar_command=u_cb, command=u_alpha, activation=plant.activation[1],
         tension=forces.tension, muscle_torque=forces.muscle_torque,

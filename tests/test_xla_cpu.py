@@ -86,24 +86,18 @@ def test_use_every_core_asks_for_one_cpu_device_per_core(monkeypatch):
     assert os.environ["XLA_FLAGS"] == ""
 
 
-def test_a_tangent_rollout_is_compiled_as_one_function_in_forward_mode_tangents(params):
-    """`jax.jvp` of a rollout traced in `_numerics.forward_mode_tangents` has no dot in its
-    loop (the Floquet products' path); traced outside it, the einsums' tangent dots stay."""
-    from sbbw_jax import _numerics as nx
+def test_a_tangent_rollout_is_compiled_as_one_function(params):
+    """`jax.jvp` of a rollout has no dot in its loop (the Floquet products' path): the einsums'
+    tangents are products and sums (`_numerics.einsum`)."""
     state = sbbw_jax.initial_state(params)
     n = 8
     drive = drive_sequence(None, n, state.t.dtype)
 
-    def tangent(qd, forward_mode):
+    def tangent(qd):
         def final_q(v):
             s = eqx.tree_at(lambda s: s.plant.qd, state, v)
             return rollout(params, s, drive, n)[0].plant.q
-        if forward_mode:
-            with nx.forward_mode_tangents():
-                return jax.jvp(final_q, (qd,), (jnp.ones_like(qd),))[1]
         return jax.jvp(final_q, (qd,), (jnp.ones_like(qd),))[1]
 
-    texts = [jax.jit(lambda qd, f=f: tangent(qd, f)).lower(state.plant.qd).compile().as_text()
-             for f in (True, False)]
-    assert "xla_cpu_small_call" in texts[0]
-    assert "xla_cpu_small_call" not in texts[1]
+    text = jax.jit(tangent).lower(state.plant.qd).compile().as_text()
+    assert "xla_cpu_small_call" in text
