@@ -63,9 +63,16 @@ def read_pushed(line: DelayLine, sample: Float[Array, " n_channels"],
     lag = whole.astype(jnp.int32)
     channels = np.arange(line.buffer.shape[1]) if channels is None else np.asarray(channels)
 
+    # Static picks and one-element slices, not gathers: their transposes are pads and slice
+    # updates, not scatter-adds, so reverse mode's loop is compiled as one function too
+    # (docs/notes/performance.md, session 14).
+    picked = jnp.stack([sample[int(c)] for c in channels])
+
     def tap(k):  # k steps before the pushed sample: k = 0 is the sample, else the old buffer
-        value = line.buffer[(line.head + 1 - k) % n_taps, channels]
-        return jnp.where(k == 0, sample[channels], value)
+        rows = (line.head + 1 - k) % n_taps
+        value = jnp.stack([jax.lax.dynamic_slice(line.buffer, (rows[i], int(c)), (1, 1))[0, 0]
+                           for i, c in enumerate(channels)])
+        return jnp.where(k == 0, picked, value)
 
     return (1 - frac) * tap(lag) + frac * tap(lag + 1)
 
@@ -82,14 +89,17 @@ def push_if(line: DelayLine, sample: Float[Array, " n_channels"], advance) -> De
 def _set_row(buffer, index, row):
     """`buffer.at[index].set(row)`. Under `vmap` with a batched `index` this is a loop of
     one-row writes over the batch, not XLA's scatter, which would keep the rollout's loop
-    from being compiled as one function (`sbbw_jax._xla_cpu`). Derivatives: `.at[].set`'s."""
+    from being compiled as one function (`sbbw_jax._xla_cpu`). Tangent: a slice update of the
+    buffer's tangent (no scatter in reverse mode either)."""
     return _set_row_batchable(buffer, index, row)
 
 
 @_set_row.defjvp
 def _set_row_jvp(primals, tangents):  # linear in the buffer and the row
     buffer, index, row = primals
-    return _set_row(buffer, index, row), tangents[0].at[index].set(tangents[2])
+    zero = jnp.zeros((), jnp.asarray(index).dtype)
+    return _set_row(buffer, index, row), jax.lax.dynamic_update_slice(
+        tangents[0], tangents[2][None], (index, zero))
 
 
 @custom_vmap
