@@ -70,8 +70,10 @@ def read_pushed(line: DelayLine, sample: Float[Array, " n_channels"],
 
     def tap(k):  # k steps before the pushed sample: k = 0 is the sample, else the old buffer
         rows = (line.head + 1 - k) % n_taps
-        value = jnp.stack([jax.lax.dynamic_slice(line.buffer, (rows[i], int(c)), (1, 1))[0, 0]
-                           for i, c in enumerate(channels)])
+        value = jnp.stack([
+            jax.lax.dynamic_slice(line.buffer, (rows[i], jnp.asarray(int(c), rows.dtype)),
+                                  (1, 1))[0, 0]
+            for i, c in enumerate(channels)])
         return jnp.where(k == 0, picked, value)
 
     return (1 - frac) * tap(lag) + frac * tap(lag + 1)
