@@ -54,6 +54,3 @@ class TreeMatrix(eqx.Module):
         x_leg = reduced[..., 3] - nx.einsum("lij,j->li", reduced[..., :3], x_hub)
         return jnp.concatenate([x_hub, x_leg.reshape(-1)])
 
-
-def tree_zeros(dtype) -> TreeMatrix:
-    return TreeMatrix(jnp.zeros((3, 3), dtype), *(jnp.zeros((2, 3, 3), dtype),) * 3)
