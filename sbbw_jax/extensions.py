@@ -4,7 +4,6 @@ Both add to the alpha-motoneuron command u_alpha (2 legs, 9 muscles) [m]; with t
 (zero) gains they add exactly zero. See `params.ExtensionParams` and docs/model.md.
 """
 
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from .params import ExtensionParams, PatternGeneratorParams, Smoothing

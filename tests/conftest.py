@@ -3,13 +3,25 @@
 Compiled executables are cached on disk for the session (JAX's persistent compilation cache,
 in a fresh temporary folder unless JAX_COMPILATION_CACHE_DIR is set): tests and the scripts they
 run in subprocesses build the same rollouts through different jitted wrappers, and XLA then
-compiles each only once. The folder is removed at the end of the session."""
+compiles each only once. The folder is removed at the end of the session.
+
+The suite's time is mostly XLA compiling many short rollouts, and most of that is LLVM
+optimizing the compiled loops (a reverse-mode rollout's loop is one large function). So the
+suite compiles at LLVM's -O0 (`TEST_XLA_FLAGS`, added to XLA_FLAGS and so inherited by the
+subprocesses the tests start): the same optimized HLO, so the same algorithms and loops, with
+results equal up to roundoff. Compiles are 2.5-4x faster and runs 4-6x slower than at XLA's
+default level, and the suite takes 2.4x less time (docs/notes/performance.md, session 15). Set
+`--xla_backend_optimization_level` in XLA_FLAGS yourself to test at another level."""
 
 import os
 import shutil
 import tempfile
 
-import jax
+TEST_XLA_FLAGS = "--xla_backend_optimization_level=0"
+if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {TEST_XLA_FLAGS}".strip()
+
+import jax  # noqa: E402
 
 jax.config.update("jax_enable_x64", True)
 

@@ -330,7 +330,8 @@ def test_sigkilled_sweep_resumes_to_the_identical_result(grid, uninterrupted, tm
 
 SHARDED = textwrap.dedent("""
     import os
-    os.environ["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+    flags = os.environ.get("XLA_FLAGS", "")  # the suite's (conftest.py), plus two devices
+    os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count=2".strip()
     import jax
     jax.config.update("jax_enable_x64", True)
     import numpy as np
@@ -363,8 +364,7 @@ SHARDED = textwrap.dedent("""
 
 @pytest.mark.slow
 def test_sharded_sweep_equals_unsharded_on_two_host_devices():
-    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
-    env["JAX_PLATFORMS"] = "cpu"
+    env = {**os.environ, "JAX_PLATFORMS": "cpu"}
     run = subprocess.run([sys.executable, "-c", SHARDED], capture_output=True, text=True,
                          env=env, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
