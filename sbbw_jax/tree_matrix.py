@@ -10,6 +10,7 @@ few 3 x 3 eliminations instead of one 9 x 9.
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 from jaxtyping import Array, Float
@@ -41,7 +42,28 @@ class TreeMatrix(eqx.Module):
                           [self.leg_hub[0], self.leg[0], zero],
                           [self.leg_hub[1], zero, self.leg[1]]])
 
+    def transpose(self) -> "TreeMatrix":
+        """The transposed matrix (a leg's hub-leg block becomes its leg-hub block)."""
+        def t(x):
+            return jnp.swapaxes(x, -1, -2)
+        return TreeMatrix(t(self.hub), t(self.leg_hub), t(self.hub_leg), t(self.leg))
+
+    def matvec(self, x: Float[Array, "9"]) -> Float[Array, "9"]:
+        """(this matrix) x, block by block (products and sums: transposable, no dot)."""
+        x_hub, x_leg = x[:3], x[3:].reshape(2, 3)
+        y_hub = (self.hub * x_hub).sum(-1) + (self.hub_leg * x_leg[:, None, :]).sum((0, -1))
+        y_leg = (self.leg_hub * x_hub).sum(-1) + (self.leg * x_leg[:, None, :]).sum(-1)
+        return jnp.concatenate([y_hub, y_leg.reshape(-1)])
+
     def solve(self, b: Float[Array, "9"]) -> Float[Array, "9"]:
+        """x with (this matrix) x = b (`_eliminate`), as a `lax.custom_linear_solve`: its
+        derivatives are solves with this matrix and its transpose, not the elimination's
+        own derivatives (the 10 s gradient 11 % faster, docs/notes/performance.md, session 15)."""
+        return jax.lax.custom_linear_solve(
+            self.matvec, b, lambda _, r: self._eliminate(r),
+            transpose_solve=lambda _, r: self.transpose()._eliminate(r))
+
+    def _eliminate(self, b: Float[Array, "9"]) -> Float[Array, "9"]:
         """x with (this matrix) x = b, legs eliminated first, without pivoting (the blocks of
         M - h d rhs/d u are diagonally dominant enough at h = dt, as the 9 x 9 was)."""
         b_hub, b_leg = b[:3], b[3:].reshape(2, 3)
