@@ -58,7 +58,8 @@ class TreeMatrix(eqx.Module):
     def solve(self, b: Float[Array, "9"]) -> Float[Array, "9"]:
         """x with (this matrix) x = b (`_eliminate`), as a `lax.custom_linear_solve`: its
         derivatives are solves with this matrix and its transpose, not the elimination's
-        own derivatives (the 10 s gradient 11 % faster, docs/notes/performance.md, session 15)."""
+        own derivatives (the benchmark's 10 s gradient 1.10 -> 1.05 s from the walking start,
+        docs/notes/performance.md, session 15)."""
         return jax.lax.custom_linear_solve(
             self.matvec, b, lambda _, r: self._eliminate(r),
             transpose_solve=lambda _, r: self.transpose()._eliminate(r))
