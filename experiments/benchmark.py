@@ -197,7 +197,8 @@ def worker_gradient(args):
 
     base = sbbw_jax.with_config(sbbw_jax.paper_params(), hard=False)
     n = n_steps_for(base, args.seconds)
-    result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds}
+    result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds,
+              "checkpoint_every": base.config.checkpoint_every}
     for start in ("walking", "standing"):
         params = base if start == "walking" else _standing(base)
         state = sbbw_jax.initial_state(params, start)
@@ -450,6 +451,11 @@ def _table(results, args):
                 ]
             rows.append((f"[{dtype}] gradient worker peak RSS", g.get("peak_rss_mb"), "MB", "",
                          "< 2048 MB"))
+            every = g.get("checkpoint_every")
+            if every is not None:
+                plan = ("a plain scan" if g.get("steps", 0) <= every
+                        else f"jax.checkpoint chunks of {every}")
+                rows.append((f"[{dtype}] grad: rollout checkpointing", plan, "", "", ""))
     if "skipped" in mj:
         rows.append(("MuJoCo (C)", mj["skipped"], "", "", ""))
     elif "error" in mj:

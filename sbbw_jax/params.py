@@ -36,7 +36,13 @@ class Config(eqx.Module):
     - `speed_mode`: initial joint speeds of the "walking" start: "printed" (Appendix B) or
       "planted" (stance-leg speeds solved so the stance foot stays planted, see `initial_state`).
     - `muscles`, `contact`, `joint_limits`, `neural`: switch whole subsystems off (for passive
-      checks). `checkpoint_every`: steps per `jax.checkpoint` chunk in `simulate`.
+      checks).
+    - `checkpoint_every`: steps per `jax.checkpoint` chunk of a rollout; a rollout of at most
+      this many steps is not checkpointed. Reverse mode stores about 11 kB (float32) or 21 kB
+      (float64) of intermediates a step for one chunk, so the default (10 s at the default dt)
+      holds 0.2-0.4 GB, whatever the horizon. Up to a chunk, the gradient runs faster and
+      compiles in two thirds of the time that 200-step chunks take; over several chunks, 200-step
+      chunks run about 7 % faster (docs/notes/performance.md, session 16).
     """
 
     dt: float = eqx.field(static=True, default=5e-4)
@@ -49,7 +55,7 @@ class Config(eqx.Module):
     contact: bool = eqx.field(static=True, default=True)
     joint_limits: bool = eqx.field(static=True, default=True)
     neural: bool = eqx.field(static=True, default=True)
-    checkpoint_every: int = eqx.field(static=True, default=200)
+    checkpoint_every: int = eqx.field(static=True, default=20_000)
 
     @property
     def n_taps(self) -> int:

@@ -37,15 +37,19 @@ def drive_sequence(drive: Drive | None, n_steps: int, dtype) -> Drive:
 def rollout(params: ModelParams, state: ModelState, drive: Drive, n_steps: int):
     """Scan `step` over `drive` (leading axis `n_steps`): returns (final state, outputs).
 
-    Steps run in chunks of `Config.checkpoint_every` under `jax.checkpoint`, so the gradient
-    of a rollout stores one state per chunk instead of every step's intermediates. Like
+    A rollout longer than `Config.checkpoint_every` steps runs in chunks of that many steps
+    under `jax.checkpoint`, so its gradient stores one state per chunk and one chunk's
+    intermediates instead of every step's; a shorter one is a plain scan. Like
     `step`, it does not look at the parameters' values: for traced ones, start from
     `validate.mark_invalid(params, state)` (as `simulate` does).
     """
     def body(s, d):
         return step(params, s, d)
 
-    chunk = max(1, min(params.config.checkpoint_every, n_steps))
+    if n_steps <= params.config.checkpoint_every:
+        # One chunk: its gradient would store the same intermediates, and recompute them too.
+        return jax.lax.scan(body, state, drive)
+    chunk = params.config.checkpoint_every
     n_chunks, remainder = divmod(n_steps, chunk)
 
     @jax.checkpoint

@@ -114,6 +114,26 @@ def test_gradient_matches_central_differences(gradient_case):
         np.testing.assert_allclose(grad[i], fd, rtol=1e-4, err_msg=name)
 
 
+def test_checkpointed_chunks_give_the_plain_scans_loss_and_gradient(gradient_case):
+    """With `checkpoint_every` 600 the 2000-step rollout runs as three `jax.checkpoint` chunks
+    and a 200-step remainder; the default (20000) runs it as one plain scan. The loss reads
+    every sample, so cotangents cross each chunk boundary."""
+    params, state, _ = gradient_case
+    n = n_steps_for(params, SECONDS)
+    assert params.config.checkpoint_every >= n > 600
+    weights = jnp.full(n, 1.0 / n)
+    (loss, trajectory), grad = loss_and_gradient(params, state, weights)
+    chunked = sbbw_jax.with_config(params, checkpoint_every=600)
+    (loss_c, trajectory_c), grad_c = loss_and_gradient(chunked, state, weights)
+    np.testing.assert_allclose(trajectory_c.q, trajectory.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(loss_c, loss, rtol=1e-12)
+    leaves, leaves_c = jax.tree_util.tree_leaves(grad), jax.tree_util.tree_leaves(grad_c)
+    scale = max(float(jnp.max(jnp.abs(g))) for g in leaves)
+    assert scale > 0
+    for g, g_c in zip(leaves, leaves_c, strict=True):
+        np.testing.assert_allclose(g_c, g, rtol=1e-9, atol=1e-12 * scale)
+
+
 def test_gradient_through_a_fall_is_finite_and_reaches_every_selected_parameter(smooth_params):
     """The paper's smooth model from its walking start falls within the horizon: the loss
     reads every sample, before and after the freeze."""
