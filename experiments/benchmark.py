@@ -193,12 +193,13 @@ def worker_gradient(args):
     import numpy as np
 
     import sbbw_jax
-    from sbbw_jax.simulate import drive_sequence, n_steps_for, rollout
+    from sbbw_jax.simulate import drive_sequence, is_checkpointed, n_steps_for, rollout
 
     base = sbbw_jax.with_config(sbbw_jax.paper_params(), hard=False)
     n = n_steps_for(base, args.seconds)
     result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds,
-              "checkpoint_every": base.config.checkpoint_every}
+              "checkpoint_every": base.config.checkpoint_every,
+              "checkpointed": is_checkpointed(base, n)}
     for start in ("walking", "standing"):
         params = base if start == "walking" else _standing(base)
         state = sbbw_jax.initial_state(params, start)
@@ -451,10 +452,9 @@ def _table(results, args):
                 ]
             rows.append((f"[{dtype}] gradient worker peak RSS", g.get("peak_rss_mb"), "MB", "",
                          "< 2048 MB"))
-            every = g.get("checkpoint_every")
-            if every is not None:
-                plan = ("a plain scan" if g.get("steps", 0) <= every
-                        else f"jax.checkpoint chunks of {every}")
+            if "checkpointed" in g:
+                plan = (f"jax.checkpoint chunks of {g['checkpoint_every']}" if g["checkpointed"]
+                        else "a plain scan")
                 rows.append((f"[{dtype}] grad: rollout checkpointing", plan, "", "", ""))
     if "skipped" in mj:
         rows.append(("MuJoCo (C)", mj["skipped"], "", "", ""))

@@ -34,6 +34,12 @@ def drive_sequence(drive: Drive | None, n_steps: int, dtype) -> Drive:
     return Drive(push_force=push, muscle_command=command)
 
 
+def is_checkpointed(params: ModelParams, n_steps: int) -> bool:
+    """Whether `rollout` runs `n_steps` in `jax.checkpoint` chunks (more than one chunk's
+    worth of steps); a single chunk would store the same intermediates and compute them twice."""
+    return n_steps > params.config.checkpoint_every
+
+
 def rollout(params: ModelParams, state: ModelState, drive: Drive, n_steps: int):
     """Scan `step` over `drive` (leading axis `n_steps`): returns (final state, outputs).
 
@@ -46,8 +52,7 @@ def rollout(params: ModelParams, state: ModelState, drive: Drive, n_steps: int):
     def body(s, d):
         return step(params, s, d)
 
-    if n_steps <= params.config.checkpoint_every:
-        # One chunk: its gradient would store the same intermediates, and recompute them too.
+    if not is_checkpointed(params, n_steps):
         return jax.lax.scan(body, state, drive)
     chunk = params.config.checkpoint_every
     n_chunks, remainder = divmod(n_steps, chunk)
