@@ -13,7 +13,8 @@ Measures, on this machine and in one run:
   thresholds) through `--seconds`, from the paper's walking start and from a standing start
   with tonic TA/SO co-activation: time relative to the forward cost, XLA's peak buffer size and
   the worker's peak RSS;
-- compile times (trace + lower + compile) of the rollout and of its gradient;
+- compile times (trace + lower + compile) of the rollout and of its gradient, cold, and the
+  gradient's again from JAX's persistent compilation cache (`sbbw_jax.compile_cache`);
 - float32 and float64 (each in its own worker process, so the x64 flag and the peak RSS are
   clean);
 - MuJoCo (C) on `experiments/sbbw_biped.xml` at the same dt, one thread and two, and MJX on CPU
@@ -34,6 +35,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import tempfile
 import time
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -195,6 +197,9 @@ def worker_gradient(args):
     import sbbw_jax
     from sbbw_jax.simulate import drive_sequence, is_checkpointed, n_steps_for, rollout
 
+    cache = tempfile.TemporaryDirectory(prefix="sbbw-bench-cache-")  # for the warm-cache row
+    jax.config.update("jax_compilation_cache_dir", cache.name)
+
     base = sbbw_jax.with_config(sbbw_jax.paper_params(), hard=False)
     n = n_steps_for(base, args.seconds)
     result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds,
@@ -214,6 +219,8 @@ def worker_gradient(args):
         fwd, compile_fwd = _compile(jax, cost, diff, state, drive)
         t_fwd = _timed(lambda: fwd(diff, state, drive).block_until_ready(), args.repeats)
         grad, compile_grad = _compile(jax, jax.value_and_grad(cost), diff, state, drive)
+        jax.clear_caches()  # the same compile again: loaded from the persistent cache
+        compile_grad_warm = _compile(jax, jax.value_and_grad(cost), diff, state, drive)[1]
         t_grad = _timed(lambda: jax.block_until_ready(grad(diff, state, drive)), args.repeats)
         value, g = grad(diff, state, drive)
         leaves = jax.tree_util.tree_leaves(g)
@@ -222,6 +229,7 @@ def worker_gradient(args):
         result[start] = {
             "forward_s": t_fwd, "gradient_s": t_grad, "ratio": t_grad / t_fwd,
             "compile_forward_s": compile_fwd, "compile_gradient_s": compile_grad,
+            "compile_gradient_warm_cache_s": compile_grad_warm,
             "xla_peak_mb": _peak_bytes(grad) / 2**20, "finite": finite, "grad_norm": norm,
             "cost": float(value),
         }
@@ -319,6 +327,8 @@ def _spawn(kind, args, extra=(), env_extra=None):
            "--batches", *map(str, args.batches), "--dt", str(args.dt),
            "--mjx-seconds", str(args.mjx_seconds), "--mjx-batch", str(args.mjx_batch), *extra]
     env = dict(os.environ)
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)  # compiles are measured cold (the gradient
+    # worker's warm-cache row uses a cache of its own)
     if kind in ("mujoco",):
         env.pop("XLA_FLAGS", None)
     if kind.startswith("mjx"):  # MJX runs under JAX's default runtime (hoisted, it hung here)
@@ -449,6 +459,8 @@ def _table(results, args):
                      "", "< 2048 MB"),
                     (f"[{dtype}] compile: gradient ({start})", s.get("compile_gradient_s"), "s",
                      "", "< 30 s"),
+                    (f"[{dtype}] compile: gradient ({start}), warm persistent cache",
+                     s.get("compile_gradient_warm_cache_s"), "s", "trace + lower + load", ""),
                 ]
             rows.append((f"[{dtype}] gradient worker peak RSS", g.get("peak_rss_mb"), "MB", "",
                          "< 2048 MB"))

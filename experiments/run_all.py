@@ -40,7 +40,9 @@ def main(argv=None):
     parser.add_argument("--report", default=str(HERE / "REPORT.md"))
     parser.add_argument("--only", default=None, help="comma-separated ids")
     args = parser.parse_args(argv)
-    from sbbw_jax import analysis, report
+    from sbbw_jax import analysis, compile_cache, report
+
+    compile_cache.enable()
 
     if args.params is None:  # resolve once: a set shipped mid-run must not mix sets
         args.params = analysis.DEFAULT_SET if analysis.DEFAULT_SET in \

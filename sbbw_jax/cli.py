@@ -17,7 +17,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
-from . import __version__, _xla_cpu, plotting, sweep
+from . import __version__, _xla_cpu, compile_cache, plotting, sweep
 from .metrics import gait_metrics, trajectory_to_numpy
 from .param_io import default_params, load_params
 from .provenance import provenance
@@ -525,4 +525,6 @@ def main(argv: list[str] | None = None) -> int:
         args.script_args = unknown + passed
     else:
         args = parser.parse_args(argv)
+    if argv[:1] != ["bench"]:  # the benchmark measures compiles: it runs without the cache
+        compile_cache.enable()
     return args.run(args)

@@ -81,6 +81,15 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
       and the standing schedule, `sbbw_jax.standing`: the activation filters and cerebellar
       filters start at the schedule's values, the pattern generator at `standing.phase`).
     """
+    if kind not in ("walking", "standing"):
+        raise ValueError(f"kind must be 'walking' or 'standing', got {kind!r}")
+    return _initial_state(params, kind)
+
+
+@eqx.filter_jit
+def _initial_state(params: ModelParams, kind: str) -> ModelState:
+    """`initial_state`, compiled as one function: run op by op, its few hundred small
+    operations each compile on first use (about 10 s on a 2-core machine)."""
     ini, cfg = params.initial, params.config
     if kind == "walking":
         theta = ini.walking_angles
@@ -89,13 +98,11 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
         qd = _base_velocity(params, q, ini.walking_speeds, 0, cfg.speed_mode == "planted",
                             ini.planted_hip_speed)
         initiation = 0.0
-    elif kind == "standing":
+    else:  # "standing"
         theta = jnp.zeros((2, 3)).at[:, 0].set(ini.standing_ankle)
         q = _place_on_ground(params, theta, ini.standing_ankle, stance=0)
         qd = jnp.zeros(9)
         initiation = 1.0
-    else:
-        raise ValueError(f"kind must be 'walking' or 'standing', got {kind!r}")
     dtype = jnp.result_type(float)
     params = standing.at(params, jnp.zeros(()), initiation)
     kin = body_.kinematics(params.body, q, qd)

@@ -489,7 +489,7 @@ def check_state(params: ModelParams, state) -> None:
     if cfg.contact and not _is_tracer(q) and not any(
             _is_tracer(x) for x in jax.tree_util.tree_leaves((params.body, params.contact))):
         with jax.ensure_compile_time_eval():  # concrete even when called under an outer jit
-            depth = np.asarray(penetration(params.contact, body_.points(params.body, q)[7:]))
+            depth = np.asarray(_contact_depths(params.body, params.contact, q))
         worst = int(np.argmax(depth))
         if depth[worst] > STATE_PENETRATION_TOLERANCE:
             raise ValueError(f"state.plant.q: the {CONTACT_POINTS[worst]} point is "
@@ -497,6 +497,12 @@ def check_state(params: ModelParams, state) -> None:
                              f"{STATE_PENETRATION_TOLERANCE} m "
                              f"(validate.STATE_PENETRATION_TOLERANCE); raise the hip "
                              f"(q[1]) or start from initial_state(params)")
+
+
+@eqx.filter_jit
+def _contact_depths(body, contact, q):
+    """Depth [m] below the ground of the 4 contact points (heels, toes), shape (4,)."""
+    return penetration(contact, body_.points(body, q)[7:])
 
 
 def check_drive(params: ModelParams, drive, n_steps: int) -> None:

@@ -68,3 +68,16 @@ def test_structure_is_checked_on_traced_params(params):
 def test_bad_initial_state_kind(params):
     with pytest.raises(ValueError, match="kind must be 'walking' or 'standing'"):
         sbbw_jax.initial_state(params, "running")
+
+
+@pytest.mark.parametrize("kind", ["walking", "standing"])
+def test_initial_state_compiled_equals_op_by_op(params, kind):
+    """`initial_state` runs as one compiled function: the same state as its operations run
+    one by one, up to roundoff (float64), for both kinds."""
+    compiled = sbbw_jax.initial_state(params, kind)
+    with jax.disable_jit():
+        eager = sbbw_jax.initial_state(params, kind)
+    for a, b in zip(jax.tree_util.tree_leaves(compiled), jax.tree_util.tree_leaves(eager)):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+    assert float(compiled.initiation) == (1.0 if kind == "standing" else 0.0)
