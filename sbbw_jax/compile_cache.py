@@ -7,8 +7,10 @@ keyed by the program, the XLA flags and the JAX version, so a later run of the s
 loads it instead (the benchmark's "warm cache" row). Results are those of the compiled code,
 bit for bit.
 
-`sbbw` and `experiments/run_all.py` call `enable()`; library users and other scripts set
-`JAX_COMPILATION_CACHE_DIR` themselves (JAX reads it at import), or call `enable()`.
+The folder is not size-bounded (JAX's eviction needs the `filelock` package); an executable
+is 0.3-1 MB, and deleting the folder is safe. `sbbw` and `experiments/run_all.py` call
+`enable()`; library users and other scripts set `JAX_COMPILATION_CACHE_DIR` themselves (JAX
+reads it at import), or call `enable()`.
 """
 
 import os
