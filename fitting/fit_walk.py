@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import costs, fit
+from sbbw_jax import compile_cache, costs, fit
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, RET, SO, TA, THR, VA
 from sbbw_jax.muscles import isometric_activation
 
@@ -434,6 +434,7 @@ def main(argv=None):
                         help="copy the result to sbbw_jax/data/params/walk.json")
     parser.add_argument("--smoke", action="store_true", help="a seconds-long check of the script")
     args = parser.parse_args(argv)
+    compile_cache.enable()  # a resumed fit loads its compiled rollouts and gradients
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     horizons = (0.2, 0.2) if args.smoke else (5.0, 10.0)

@@ -43,7 +43,7 @@ import search_standing  # noqa: E402
 import search_walk  # noqa: E402
 
 import sbbw_jax  # noqa: E402
-from sbbw_jax import report  # noqa: E402
+from sbbw_jax import compile_cache, report  # noqa: E402
 
 RECORDS = pathlib.Path(__file__).parent / "records"
 SHIPPED_KNOBS = RECORDS / "2026-12-20-radius-r6.npy"
@@ -145,6 +145,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     if not 0 < args.scale <= 1:
         parser.error(f"--scale must be in (0, 1], got {args.scale}")
+    compile_cache.enable()  # a rerun after an interruption loads its compiled functions
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     knobs = search_walk.to_unit([k[3] for k in search_walk.KNOBS])

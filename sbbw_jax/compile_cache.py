@@ -8,9 +8,10 @@ loads it instead (the benchmark's "warm cache" row). Results are those of the co
 bit for bit.
 
 The folder is not size-bounded (JAX's eviction needs the `filelock` package); an executable
-is 0.3-1 MB, and deleting the folder is safe. `sbbw` and `experiments/run_all.py` call
-`enable()`; library users and other scripts set `JAX_COMPILATION_CACHE_DIR` themselves (JAX
-reads it at import), or call `enable()`.
+is 0.3-1 MB, and deleting the folder is safe. `sbbw`, `experiments/run_all.py`,
+`fitting/fit_walk.py` and `fitting/reproduce_walk.py` call `enable()`; library users and other
+scripts set `JAX_COMPILATION_CACHE_DIR` themselves (JAX reads it at import), or call
+`enable()`.
 """
 
 import os
