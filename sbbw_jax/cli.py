@@ -525,6 +525,5 @@ def main(argv: list[str] | None = None) -> int:
         args.script_args = unknown + passed
     else:
         args = parser.parse_args(argv)
-    if argv[:1] != ["bench"]:  # the benchmark measures compiles: it runs without the cache
-        compile_cache.enable()
+    compile_cache.enable()  # the benchmark's workers measure compiles without it
     return args.run(args)

@@ -9,9 +9,9 @@ bit for bit.
 
 The folder is not size-bounded (JAX's eviction needs the `filelock` package); an executable
 is 0.3-1 MB, and deleting the folder is safe. `sbbw`, `experiments/run_all.py`,
-`fitting/fit_walk.py` and `fitting/reproduce_walk.py` call `enable()`; library users and other
-scripts set `JAX_COMPILATION_CACHE_DIR` themselves (JAX reads it at import), or call
-`enable()`.
+`fitting/fit_walk.py` and `fitting/reproduce_walk.py` call `enable()` (`sbbw bench`'s workers
+drop the folder: they measure cold compiles); library users and other scripts set
+`JAX_COMPILATION_CACHE_DIR` themselves (JAX reads it at import), or call `enable()`.
 """
 
 import os
