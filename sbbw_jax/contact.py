@@ -7,9 +7,20 @@ damper to the touch-down anchor x_o (Eq. 13) while |F_x| <= mu_s F_y, else kinet
 -mu_k F_y sgn(xdot) (Eq. 14). Whether a point sticks or slips, and where its anchor is, are
 decided once per step (`update_anchors`) and held over the step; a slipping anchor is dragged
 to where the spring-damper law gives the kinetic force, so sticking resumes without a jump.
+
+Those two decisions (touching, slipping) are the contact's mode. By default
+(`Config.contact_mode_gradient="held"`) derivatives do not flow through them: reverse and
+forward mode see the step with the mode held, as in hard mode, while the values are the
+smoothed ones. Differentiated, the held decision is an explicit feedback loop: as a point
+starts to slip its force drops from the static to the kinetic bound, which lets it slip more,
+and the next step's force follows the decision with a gain of about (mu_s - mu_k) F_y / width
+per newton of spring force, so a point in transition multiplies the tangent by up to 10 a step.
+On the shipped gait at eps 0.3 that grew a state tangent by 1e45 in 2 s; with the mode held,
+by about 1 (hard mode: 5). docs/notes/2026-12-12-calibration.md, session 18.
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -74,13 +85,18 @@ def _stick(contact, anchor, x, vx):
 
 
 def update_anchors(contact: ContactParams, smoothing: Smoothing, hard: bool,
-                   anchor: Float[Array, "4"], position, velocity) -> ContactState:
-    """Stick-slip decision and anchors for the coming step, from the current point motion."""
+                   anchor: Float[Array, "4"], position, velocity,
+                   mode_gradient: str = "held") -> ContactState:
+    """Stick-slip decision and anchors for the coming step, from the current point motion;
+    `mode_gradient` as `Config.contact_mode_gradient`."""
+    if mode_gradient not in ("held", "exact"):
+        raise ValueError(f"contact_mode_gradient must be 'held' or 'exact', got {mode_gradient!r}")
+    mode = jax.lax.stop_gradient if mode_gradient == "held" else (lambda weight: weight)
     x, vx = position[:, 0], velocity[:, 0]
     fy = vertical_force(contact, smoothing, hard, position, velocity)
-    touching = nx.step(penetration(contact, position), smoothing.length, hard)
+    touching = mode(nx.step(penetration(contact, position), smoothing.length, hard))
     stick = _stick(contact, anchor, x, vx)
-    slipping = nx.step(jnp.abs(stick) - contact.mu_s * fy, smoothing.force, hard)
+    slipping = mode(nx.step(jnp.abs(stick) - contact.mu_s * fy, smoothing.force, hard))
     dragged = x + (_kinetic(contact, smoothing, hard, fy, vx) + contact.b_x * vx) / contact.k_x
     held = slipping * dragged + (1 - slipping) * anchor
     return ContactState(anchor=touching * held + (1 - touching) * x, slipping=slipping)

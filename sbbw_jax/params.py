@@ -43,6 +43,11 @@ class Config(eqx.Module):
       holds 0.2-0.4 GB, whatever the horizon. Up to a chunk, the gradient runs faster and
       compiles in two thirds of the time that 200-step chunks take; over several chunks, 200-step
       chunks run about 7 % faster (docs/notes/performance.md, session 16).
+    - `contact_mode_gradient`: derivatives of the contact's per-step mode (each point's touching
+      and slipping weights, `contact.update_anchors`): "held" (default) differentiates the step
+      with the mode held at its (smoothed) value, as hard mode does; "exact" differentiates
+      through it, the exact derivative of the smoothed model, whose tangent grows up to 10x a
+      step while a point is between sticking and slipping (the `contact` module says why).
     """
 
     dt: float = eqx.field(static=True, default=5e-4)
@@ -56,6 +61,7 @@ class Config(eqx.Module):
     joint_limits: bool = eqx.field(static=True, default=True)
     neural: bool = eqx.field(static=True, default=True)
     checkpoint_every: int = eqx.field(static=True, default=20_000)
+    contact_mode_gradient: Literal["held", "exact"] = eqx.field(static=True, default="held")
 
     @property
     def n_taps(self) -> int:

@@ -137,7 +137,7 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
         kin = body_.kinematics(params.body, q, qd)
         position, velocity = kin.position[7:], kin.velocity[7:]
         anchors = contact.update_anchors(params.contact, sm, cfg.hard, state.contact.anchor,
-                                         position, velocity)
+                                         position, velocity, cfg.contact_mode_gradient)
         grf = contact.ground_forces(params.contact, sm, cfg.hard, anchors, position, velocity)
         tactile = contact.tactile(params.contact, sm, cfg.hard, grf)
 

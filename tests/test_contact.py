@@ -1,6 +1,7 @@
 """Ground contact: no force in the air, body weight at rest, smooth at rest, stick-slip."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -91,6 +92,34 @@ def test_stick_slip_switch_at_mu_s_fy(params, margin, slipping):
         np.testing.assert_allclose(force[:, 0], -float(c.mu_k) * fy, rtol=1e-12)
     else:
         np.testing.assert_allclose(force[:, 0], -margin * float(c.mu_s) * fy, rtol=1e-9)
+
+
+def test_contact_mode_is_smoothed_in_value_and_held_in_derivatives(smooth_params):
+    """At the stick-slip boundary (spring force = mu_s F_y) the smoothed slip decision is half
+    on, and derivatives see it held: zero with respect to the points' positions and
+    velocities (the touching weight too), so the anchor of a point 1.3 cm deep moves with x by
+    the slipping weight (a dragged anchor follows x, a held one does not). With "exact" the
+    decision's derivative is k_x / (4 width): 2500 per metre at eps 1."""
+    c, sm = smooth_params.contact, smooth_params.smoothing
+    fy = 400.0
+    position, velocity, anchor = _one_point(fy, float(c.mu_s) * fy / float(c.k_x), 0.0,
+                                            smooth_params)
+
+    def mode(pos, vel):
+        state = contact.update_anchors(c, sm, False, anchor, pos, vel)
+        return state.slipping, state.anchor
+
+    slipping, _ = mode(position, velocity)
+    np.testing.assert_allclose(slipping, 0.5, atol=1e-3)
+    (d_slip_dpos, d_slip_dvel), (d_anchor_dpos, _) = jax.jacfwd(mode, argnums=(0, 1))(
+        position, velocity)
+    np.testing.assert_array_equal(d_slip_dpos, 0.0)
+    np.testing.assert_array_equal(d_slip_dvel, 0.0)
+    # The touching gate is 1 - 2e-6 at that depth.
+    np.testing.assert_allclose(np.diagonal(d_anchor_dpos[:, :, 0]), slipping, rtol=1e-5)
+    exact = jax.jacfwd(lambda pos: contact.update_anchors(c, sm, False, anchor, pos, velocity,
+                                                          "exact").slipping)(position)
+    np.testing.assert_allclose(np.abs(np.diagonal(exact[:, :, 0])), 2500.0, rtol=1e-3)
 
 
 def test_ground_profile_step_and_slope(params):

@@ -4,8 +4,9 @@ differences, finite through a walk, and finite under random valid perturbations 
 Every check differentiates one compiled function, `loss_and_gradient`: a `SECONDS` rollout's
 loss, a weighted sum over samples, with the parameters, the start state and the sample weights
 as arguments. The reverse-mode compile (40-60 s on a 2-core machine, the suite's largest single
-cost) then happens once for the module, and the finite differences reuse `simulate`'s compiled
-rollout.
+cost) then happens once per `Config`: the central differences check the exact derivative
+(`contact_mode_gradient="exact"`), the other checks the default, with the contact mode held;
+the finite differences reuse `simulate`'s compiled rollout.
 """
 
 import operator
@@ -20,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import sbbw_jax
-from sbbw_jax import validate
+from sbbw_jax import analysis, validate
 from sbbw_jax.constants import STATUS_FELL, STATUS_NONFINITE, STATUS_OK
 from sbbw_jax.simulate import _strongly_typed, n_steps_for
 
@@ -92,7 +93,11 @@ def gradient_case(smooth_params):
     # (the cerebellar loop's 60-80 ms delay included). eps = 10 (contact gate 1 cm, force
     # width 10 N): at eps = 1 the smoothed model is still so sharp that central differences
     # only approach the exact gradient below h = 1e-7, where round-off takes over.
-    params = eqx.tree_at(lambda p: (p.motor.tonic, p.smoothing.eps), smooth_params,
+    # The exact derivative: with the contact mode held (the default) W_PG[SO, THR]'s
+    # gradient differs from the central differences by 8e-4 (relative), a point's slipping
+    # weight being in transition at this width.
+    params = eqx.tree_at(lambda p: (p.motor.tonic, p.smoothing.eps),
+                         sbbw_jax.with_config(smooth_params, contact_mode_gradient="exact"),
                          (jnp.zeros(9).at[4:6].set(0.05), jnp.asarray(10.0)))
     return params, sbbw_jax.initial_state(params, "standing"), window(params, 0.2)
 
@@ -143,6 +148,24 @@ def test_gradient_through_a_fall_is_finite_and_reaches_every_selected_parameter(
     assert int(trajectory.status[-1]) == STATUS_FELL
     assert all(bool(jnp.all(jnp.isfinite(g))) for g in jax.tree_util.tree_leaves(grad))
     assert np.all(np.abs(np.asarray(_get(grad))) > 1e-9)
+
+
+def test_gradient_through_the_calibrated_walk_stays_bounded(smooth_params):
+    """1 s of the shipped walk in smooth mode at its own eps (0.3) from its walking start, the
+    loss reading every sample: the largest gradient entry is about 6. Differentiated through
+    the smoothed stick-slip decision (before the contact mode was held in derivatives,
+    `sbbw_jax.contact`) it was 6e19: a foot point in transition multiplied the tangent by up to
+    10 a step."""
+    walk = analysis.smooth(sbbw_jax.load_params("walk"), 0.3)
+    state = sbbw_jax.initial_state(walk)  # its planted start
+    # `speed_mode` only sets the start: with the module's config the compiled gradient is reused.
+    walk = sbbw_jax.with_config(walk, speed_mode=smooth_params.config.speed_mode)
+    assert walk.config == smooth_params.config
+    n = n_steps_for(walk, SECONDS)
+    (_, trajectory), grad = loss_and_gradient(walk, state, jnp.full(n, 1.0 / n))
+    assert int(trajectory.status[-1]) == STATUS_OK
+    largest = max(float(jnp.max(jnp.abs(g))) for g in jax.tree_util.tree_leaves(grad))
+    assert 0.1 < largest < 1e3
 
 
 # ---------------------------------------------------------------------------------------
