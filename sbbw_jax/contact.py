@@ -11,12 +11,13 @@ to where the spring-damper law gives the kinetic force, so sticking resumes with
 Those two decisions (touching, slipping) are the contact's mode. By default
 (`Config.contact_mode_gradient="held"`) derivatives do not flow through them: reverse and
 forward mode see the step with the mode held, as in hard mode, while the values are the
-smoothed ones. Differentiated, the held decision is an explicit feedback loop: as a point
-starts to slip its force drops from the static to the kinetic bound, which lets it slip more,
-and the next step's force follows the decision with a gain of about (mu_s - mu_k) F_y / width
-per newton of spring force, so a point in transition multiplies the tangent by up to 10 a step.
+smoothed ones. Differentiated through, a decision held over a step is an explicit feedback
+loop: as a point starts to slip its force drops from the static to the kinetic bound, which
+lets it slip more, and the next step's force moves with the decision by about
+(mu_s - mu_k) F_y / (4 width) per newton of spring force (hundreds at eps 0.3), so a point in
+transition multiplies the tangent by up to 10 a step.
 On the shipped gait at eps 0.3 that grew a state tangent by 1e45 in 2 s; with the mode held,
-by about 1 (hard mode: 5). docs/notes/2026-12-12-calibration.md, session 18.
+by about 1 (hard mode: 3). docs/notes/2026-12-12-calibration.md, session 18.
 """
 
 import equinox as eqx

@@ -67,7 +67,7 @@ def tangent():
     for label, p in (("hard", HARD), ("smooth exact", smooth("exact")),
                      ("smooth held", smooth("held"))):
         _, dq = jvp(p, analysis.state_at(p, 6.0), v0, jnp.asarray(d))
-        growth = np.log10(np.linalg.norm(np.asarray(dq), axis=1))
+        growth = np.log10(np.maximum(np.linalg.norm(np.asarray(dq), axis=1), 1e-300))
         print(f"{label:13s} log10|dq| at 0.25/0.5/1/1.5/2 s: "
               + " ".join(f"{growth[i]:.1f}" for i in at), flush=True)
 
