@@ -15,9 +15,9 @@ smoothed ones. Differentiated through, a decision held over a step is an explici
 loop: as a point starts to slip its force drops from the static to the kinetic bound, which
 lets it slip more, and the next step's force moves with the decision by about
 (mu_s - mu_k) F_y / (4 width) per newton of spring force (hundreds at eps 0.3), so a point in
-transition multiplies the tangent by up to 10 a step.
-On the shipped gait at eps 0.3 that grew a state tangent by 1e45 in 2 s; with the mode held,
-by about 1 (hard mode: 3). docs/notes/2026-12-12-calibration.md, session 18.
+transition multiplies the tangent by up to 10 a step. On the shipped gait at eps 0.3 that grew
+a state tangent by 1e45 in 2 s; with the mode held, by about 1 (hard mode: 3).
+docs/notes/2026-12-12-calibration.md, session 18.
 """
 
 import equinox as eqx
