@@ -1,0 +1,337 @@
+"""Joint CMA-ES of the swing ankle's drive and inhibition against P5's foot slap (session 19).
+
+Session 18 (docs/notes/2026-12-12-emg.md) traced the slap and the toe's GRF spike to the RET
+pulse driving the swing ankle onto its dorsiflexion stop and the presynaptic inhibition that
+then switches TA off into heel strike; single knobs either changed nothing or broke the walk.
+This searches those knobs together (with the RET pulse's timing and two push-off entries that
+can hold the speed), around a parameter set, in hard mode from its walking start: each
+generation one vmapped batch of `--seconds` rollouts, scored in numpy on the landings after
+`STEADY_S`:
+
+- the foot's toe-lowering speed between heel and toe contact past P5's 6 rad/s, and the ankle
+  at heel strike below `ANKLE_MIN_DEG` (Winter: about 0 deg);
+- the vertical GRF of a foot past 1.5 body weights (issue 3 point 8) after 2 s;
+- hinges that keep what the set meets: speed 1.21 +- 0.04 m/s, stance 59 +- 2 %, double support
+  9 +- 2 %, heel-first >= 95 %, trunk within 9.5 deg, stride RMS change < 0.8 deg, step
+  asymmetry < 2.5 %, and the time a joint spends on a stop not above the set's.
+
+A fall costs 100 plus 10 per second short of the horizon.
+
+`--flat-weight W` adds W x the mean shortfall of the heel-to-toe time below 15 ms [per 5 ms]
+(P5's flat-foot contact: under 10 ms), and the slap term then counts from 5 rad/s, a margin
+below P5's 6. `--biphasic-weight W` adds W x the shortfall of each of the right foot's two
+cycle-averaged vertical GRF peaks below 1.05 BW [per 0.05 BW] (P6: both > 1 BW);
+`--smooth-weight W` adds W x issue 3 point 7 at the set's own eps (a smooth-mode copy of the
+batch: 10 if it falls, else its speed's difference from hard mode's past 1.5 % per 0.5 %);
+`--lesion-weight W` adds W per lesioned copy (no COM loop, trunk loop x0.3: issue 3 point 9, in
+the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up at 10 s).
+
+Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
+  python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
+      [--knobs printed|fow|braking] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
+      [--robust EPS] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W]
+  python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
+  python fitting/search_landing.py export KNOBS.npy [--knobs ...] --out DIR  # DIR/walk.json
+"""
+
+import argparse
+import pathlib
+import sys
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import sbbw_jax
+from sbbw_jax import analysis, body, fit, metrics
+from sbbw_jax.constants import ANKLE, BFL, GC, RET, SO, TA, THR
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "fitting"))
+sys.path.insert(0, str(ROOT / "experiments"))
+import assess_walk  # noqa: E402
+import cma_stage  # noqa: E402
+import p06_grf  # noqa: E402
+
+STEADY_S = 4.0  # s: landings after this are scored
+ANKLE_MIN_DEG = -5.0
+SLAP_SPEED = metrics.SLAP_SPEED  # rad/s
+STOP_TORQUE_NM = assess_walk.STOP_TORQUE_NM
+
+# (name, getter, index, lower, upper) of each searched value, in a unit cube.
+KNOBS = [
+    ("W_TA_RET", lambda p: p.pattern.synergy, (TA, RET), 0.2, 0.7),
+    ("th_ankle", lambda p: p.reflex.threshold, ANKLE, 0.30, 0.515),
+    ("inhibition_TA", lambda p: p.reflex.weights, (TA, ANKLE), 0.0, 4.0),
+    ("tonic_TA", lambda p: p.motor.tonic, TA, 0.05, 0.35),
+    ("phase_RET", lambda p: p.pattern.phase, RET, 0.70, 0.86),
+    ("width_RET", lambda p: p.pattern.width, RET, 0.22, 0.42),
+    ("W_SO_THR", lambda p: p.pattern.synergy, (SO, THR), 0.0, 0.2),
+    ("W_GC_THR", lambda p: p.pattern.synergy, (GC, THR), 0.05, 0.3),
+]
+# With `--fow`: TA's entry in the optional fifth (FOW) pulse of `params.ExtensionParams`, off
+# as printed, and the pulse's centre and width: a terminal-swing TA burst that the printed
+# W_PG lacks (extensions.swing_phase and swing_width are scalars: index None).
+FOW_KNOBS = [
+    ("swing_TA", lambda p: p.extensions.swing_synergy, TA, 0.0, 0.4),
+    ("swing_phase", lambda p: p.extensions.swing_phase, None, 0.80, 0.98),
+    ("swing_width", lambda p: p.extensions.swing_width, None, 0.06, 0.2),
+]
+# "braking" adds BFL's entry in the same pulse, terminal-swing hamstring braking (the knee
+# reaches its extension stop in terminal swing on the shank's momentum:
+# docs/notes/2026-12-12-stance-knee.md, hypothesis (a)), and a cost term on the time a joint
+# spends on its stop (`LOCK_WEIGHT` per percentage point).
+BRAKING_KNOBS = FOW_KNOBS + [("swing_BFL", lambda p: p.extensions.swing_synergy, BFL, 0.0, 0.5)]
+KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS}
+LOCK_WEIGHT = 0.2
+
+
+class Probe:
+    """The searched knobs (a `KNOB_SETS` entry) and the cost's settings."""
+
+    def __init__(self, knobs: str = "printed", seconds: float = 12.0, flat_weight: float = 0.0,
+                 biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
+                 lesion_weight: float = 0.0):
+        self.name, self.knobs = knobs, KNOB_SETS[knobs]
+        self.seconds, self.flat_weight = seconds, flat_weight
+        self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
+        self.lesion_weight = lesion_weight
+        self.lock_weight = LOCK_WEIGHT if knobs == "braking" else 0.0
+        self.lower = np.array([k[3] for k in self.knobs])
+        self.upper = np.array([k[4] for k in self.knobs])
+
+    def values_of(self, params) -> np.ndarray:
+        return np.array([float(np.asarray(get(params))[() if i is None else i])
+                         for _, get, i, _, _ in self.knobs])
+
+    def with_values(self, params, values):
+        for (_, get, i, _, _), v in zip(self.knobs, values):
+            old = get(params)
+            params = eqx.tree_at(get, params, jnp.asarray(v, old.dtype) if i is None
+                                 else old.at[i].set(v))
+        return params
+
+    def at(self, base, u):
+        """`base` with the knobs at unit-cube point `u`."""
+        return self.with_values(base, self.lower + np.clip(u, 0, 1) * (self.upper - self.lower))
+
+    def unit(self, params) -> np.ndarray:
+        return (self.values_of(params) - self.lower) / (self.upper - self.lower)
+
+
+def landing_measures(tr: dict, params) -> dict:
+    """Per landing after `STEADY_S` (both feet): ankle at heel strike [deg], peak toe-lowering
+    speed between heel and toe contact [rad/s] (P5's slap measure), heel-to-toe time [s]."""
+    n, dt = analysis.valid_length(tr), params.config.dt
+    contact = metrics.ground_contact(tr["tactile"][:n], dt)
+    touch = tr["ground_force"][:n, :, 1] > 0
+    foot_rates = tr["qd"][:n] @ body.ANGLE_JACOBIAN[metrics.FOOT_SEGMENTS, :].T
+    ankle, lowering, lag = [], [], []
+    for leg, landings in enumerate(metrics.foot_landings(contact, params)):
+        heel, toe = touch[:, metrics.HEEL[leg]], touch[:, metrics.TOE[leg]]
+        for i in landings:
+            if tr["t"][i] < STEADY_S:
+                continue
+            heel_at = i + np.flatnonzero(heel[i:i + 200])[:1]
+            toe_at = i + np.flatnonzero(toe[i:i + 200])[:1]
+            if not (heel_at.size and toe_at.size) or toe_at[0] <= heel_at[0]:
+                lowering.append(0.0)  # toe first or flat: no lowering to brake
+                lag.append(0.0)
+            else:
+                lowering.append(float(-foot_rates[heel_at[0]:toe_at[0] + 1, leg].min()))
+                lag.append(float(toe_at[0] - heel_at[0]) * dt)
+            ankle.append(float(np.rad2deg(tr["q"][i, 3 + 3 * leg])))
+    return {"ankle_deg": np.array(ankle), "lowering": np.array(lowering),
+            "toe_lag_s": np.array(lag)}
+
+
+def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dict]:
+    """(cost, measures) of one trajectory."""
+    m = analysis.plausible_cycles(metrics.gait_metrics(tr, params), params)
+    if m["fell"]:
+        return 100.0 + 10.0 * (probe.seconds - m["fall_time_s"]), {"fell": m["fall_time_s"]}
+    if not m["cycles_analyzed"]:
+        return 100.0, {"fell": None}
+    n = analysis.valid_length(tr)
+    land = landing_measures(tr, params)
+    weight = float(body.total_mass(params.body) * params.body.gravity)
+    late = tr["t"][:n] > 2.0
+    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late].max() / weight
+    on_stop = float((np.abs(tr["limit_torque"][:n]) > STOP_TORQUE_NM).mean(axis=0).max())
+    rms = assess_walk.stride_rms_change_deg(tr, m["cycle_times_s"])
+    hinge = lambda x: max(float(x), 0.0)  # noqa: E731
+    avg = analysis.cycle_average(tr["t"][:n], tr["ground_force"][:n, :2, 1] / weight,
+                                 m["cycle_times_s"])
+    shape = p06_grf.biphasic(avg["mean"].sum(axis=1)) if avg else {}
+    peaks = [shape.get("first_peak_bw"), shape.get("second_peak_bw")]
+    slap_from = SLAP_SPEED - (1.0 if probe.flat_weight else 0.0)
+    out = {
+        "slap": np.maximum(land["lowering"] - slap_from, 0).mean() / SLAP_SPEED,
+        "ankle": np.maximum(ANKLE_MIN_DEG - land["ankle_deg"], 0).mean() / 5.0,
+        "flat": np.maximum(0.015 - land["toe_lag_s"], 0).mean() / 0.005,
+        "grf": hinge(grf - 1.5),
+        "speed": hinge(abs(m["speed_mps"] - 1.21) - 0.04) / 0.04,
+        "stance": hinge(abs(m["stance_fraction"] - 0.59) - 0.02) / 0.01,
+        "double": hinge(abs(m["double_support_fraction"] - 0.09) - 0.02) / 0.01,
+        "heel_first": hinge(0.95 - m["heel_first_fraction"]) / 0.05,
+        "trunk": hinge(m["max_abs_trunk_pitch_deg"] - 9.5),
+        "regularity": hinge((rms if rms is not None else 5.0) - 0.8),
+        "asymmetry": hinge((m["step_length_asymmetry"] or 1.0) - 0.025) / 0.01,
+        "stop": hinge(on_stop - stop_limit) / 0.01,
+        "lock": on_stop / 0.01,
+        "biphasic": sum(5.0 if v is None else hinge(1.05 - v) / 0.05 for v in peaks),
+    }
+    weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
+               "stance": 3, "double": 3, "heel_first": 10, "trunk": 5, "regularity": 5,
+               "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
+               "biphasic": probe.biphasic_weight}
+    cost = sum(weights[k] * v for k, v in out.items())
+    out.update(speed_mps=m["speed_mps"], grf_bw=grf, on_stop=on_stop,
+               slap_fraction=float((land["lowering"] > SLAP_SPEED).mean()),
+               flat_fraction=float((land["toe_lag_s"] < metrics.FLAT_GAP_S).mean()),
+               ankle_mean_deg=float(land["ankle_deg"].mean()), grf_peaks_bw=peaks)
+    return float(cost), out
+
+
+# Issue 3 point 9: each of these must trip or fall within `LESION_FALL_S` (Fig. 19a, b).
+LESIONED = (lambda p: eqx.tree_at(lambda q: q.cerebellum.gk, p, p.cerebellum.gk * jnp.asarray(
+                [0.0, 1.0], p.cerebellum.gk.dtype)),
+            lambda p: eqx.tree_at(lambda q: q.cerebellum.gk, p, p.cerebellum.gk * jnp.asarray(
+                [1.0, 0.3], p.cerebellum.gk.dtype)))
+LESION_FALL_S = 10.0
+
+
+def evaluator(probe: Probe, base, robust: float = 0.0):
+    """Unit-cube points (n, d) -> (costs (n,), slap fractions (n,)), one vmapped batch. With
+    `robust` > 0 each point also runs from a walking start whose planted hip speed is scaled by
+    1 + `robust` (as `fitting/search_walk.py --robust`), and its cost is the worse of the two:
+    a gait that walks on one rounding of its rollout only (vmapped and single rollouts round
+    differently) is not kept."""
+    stop_limit = assess_walk.walk_points(base, probe.seconds)["max_time_on_a_stop_fraction"]
+    starts = [sbbw_jax.initial_state(base, "walking")]
+    if robust:
+        faster = eqx.tree_at(lambda p: p.initial.planted_hip_speed, base,
+                             base.initial.planted_hip_speed * (1.0 + robust))
+        starts.append(sbbw_jax.initial_state(faster, "walking"))
+    batched = jax.jit(jax.vmap(lambda p, s: sbbw_jax.simulate(p, s, probe.seconds)))
+
+    def evaluate(us):
+        members = [probe.at(base, u) for u in np.asarray(us)]
+        runs = [(p, s) for s in starts for p in members]
+        lesioned = [(lesion(p), starts[0]) for lesion in LESIONED for p in members]
+        stack = lambda *x: jnp.stack(x)  # noqa: E731
+        both = runs + (lesioned if probe.lesion_weight else [])
+        out = metrics.trajectory_to_numpy(batched(jax.tree.map(stack, *[p for p, _ in both]),
+                                                  jax.tree.map(stack, *[s for _, s in both])))
+        scored = [score(probe, {k: v[i] for k, v in out.items()}, p, stop_limit)
+                  for i, (p, _) in enumerate(runs)]
+        costs = np.array([c for c, _ in scored]).reshape(len(starts), -1).max(axis=0)
+        if probe.lesion_weight:
+            down = out["status"][len(runs):] != 0
+            fall_s = np.where(down.any(axis=1), down.argmax(axis=1) * base.config.dt,
+                              probe.seconds)
+            survived = np.clip((fall_s - LESION_FALL_S + 2.0) / 2.0, 0.0, 1.0)
+            costs = costs + probe.lesion_weight * survived.reshape(len(LESIONED), -1).sum(0)
+        slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
+        if probe.smooth_weight:
+            hard_speed = [m.get("speed_mps") for _, m in scored[:len(members)]]
+            costs = costs + probe.smooth_weight * smooth_terms(
+                [analysis.smooth(p, eps) for p in members], hard_speed)
+        return costs, slap
+
+    eps = float(base.smoothing.eps)
+    smooth_batch = jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, starts[0], probe.seconds)))
+
+    def smooth_terms(members, hard_speed) -> np.ndarray:
+        """Issue 3 point 7 at the set's own eps: 10 for a smooth gait that falls or has no
+        cycle, else its speed's relative difference from hard mode's past 1.5 % [per 0.5 %]."""
+        out = metrics.trajectory_to_numpy(smooth_batch(jax.tree.map(
+            lambda *x: jnp.stack(x), *members)))
+        terms = []
+        for i, (p, v_hard) in enumerate(zip(members, hard_speed)):
+            m = analysis.plausible_cycles(
+                metrics.gait_metrics({k: v[i] for k, v in out.items()}, p), p)
+            v = m["speed_mps"]
+            terms.append(10.0 if m["fell"] or v is None or v_hard is None
+                         else max(abs(v / v_hard - 1) - 0.015, 0.0) / 0.005)
+        return np.array(terms)
+    return evaluate
+
+
+def show(probe: Probe, base, u):
+    """Print the knobs at `u`, both sets' scores and the knobs' 30 s `walk_points`."""
+    params = probe.at(base, u)
+    for (name, *_), v0, v in zip(probe.knobs, probe.values_of(base), probe.values_of(params)):
+        print(f"{name:14s} {v0:8.4f} -> {v:8.4f}")
+    for name, p in (("start", base), ("knobs", params)):
+        cost, measures = score(probe, analysis.walk(p, probe.seconds)[0], p, 1.0)
+        print(name, f"cost (no stop term) {cost:.3f}",
+              {k: np.round(np.asarray(v, float), 3).tolist() for k, v in measures.items()})
+    tr, m = analysis.walk(params, 30.0)
+    land = landing_measures(tr, params)
+    print(f"30 s, landings after {STEADY_S:g} s: ankle at heel strike "
+          f"{land['ankle_deg'].mean():.2f} deg, slap fraction "
+          f"{(land['lowering'] > SLAP_SPEED).mean():.3f}, median lowering speed "
+          f"{np.median(land['lowering']):.2f} rad/s, median heel-to-toe "
+          f"{1e3 * np.median(land['toe_lag_s']):.1f} ms")
+    for key, value in assess_walk.walk_points(params, 30.0).items():
+        print(key, value)
+    print("P5 features", m["pathological_features"])
+    return params
+
+
+CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
+                  "reflex.weights", "motor.tonic", "extensions.swing_synergy",
+                  "extensions.swing_phase", "extensions.swing_width")
+
+
+def export(probe: Probe, base_name: str, u, out: pathlib.Path):
+    """Write the set at unit-cube point `u` around `base_name` as `OUT/walk.json` and what
+    moved from the base as `OUT/changes.txt`."""
+    base = sbbw_jax.load_params(base_name)
+    params = probe.at(base, u)
+    out.mkdir(parents=True, exist_ok=True)
+    sbbw_jax.save_params(params, out / "walk.json")
+    changes = fit.changes_between(base, params, [fit.Trainable(f) for f in CHANGED_FIELDS])
+    (out / "changes.txt").write_text(
+        f"Values moved from the shipped set '{base_name}' by fitting/search_landing.py "
+        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, session 19); every "
+        f"other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
+    return params
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("mode", choices=("search", "show", "export"))
+    parser.add_argument("knobs_file", metavar="KNOBS.npy", help="search: where the best goes")
+    parser.add_argument("--params", default="walk", help="the set searched around")
+    parser.add_argument("--knobs", default="printed", choices=tuple(KNOB_SETS))
+    parser.add_argument("--seconds", type=float, default=12.0)
+    parser.add_argument("--flat-weight", type=float, default=0.0)
+    parser.add_argument("--generations", type=int, default=60)
+    parser.add_argument("--sigma", type=float, default=0.2)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--start", metavar="KNOBS.npy", help="search from this point")
+    parser.add_argument("--robust", type=float, default=0.0, metavar="EPS")
+    parser.add_argument("--biphasic-weight", type=float, default=0.0)
+    parser.add_argument("--smooth-weight", type=float, default=0.0)
+    parser.add_argument("--lesion-weight", type=float, default=0.0)
+    parser.add_argument("--out", default="fitting/out/landing",
+                        help="export: the folder of walk.json and changes.txt")
+    args = parser.parse_args(argv)
+    probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
+                  args.smooth_weight, args.lesion_weight)
+    if args.mode == "export":
+        export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out))
+        return
+    base = sbbw_jax.load_params(args.params)
+    if args.mode == "search":
+        start = np.load(args.start) if args.start else probe.unit(base)
+        cma_stage.run(evaluator(probe, base, args.robust), start, args.sigma, args.seed,
+                      args.generations, pathlib.Path(args.knobs_file), diagnostic="slap_fraction")
+    show(probe, base, np.load(args.knobs_file))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,71 @@
+"""fitting/search_landing.py: its landing measures, its knobs, and the set it exported."""
+
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "fitting"))
+import search_landing  # noqa: E402
+
+import sbbw_jax  # noqa: E402
+from sbbw_jax.constants import BFL, TA  # noqa: E402
+
+DT = 0.0005
+
+
+def _landing_trajectory(lag_s: float, lowering: float, ankle: float) -> dict:
+    """6 s with one right-foot stance from 4.2 s: the heel loads first, the toe `lag_s` later;
+    between them the right ankle plantarflexes at `lowering` rad/s (the foot's only rate); the
+    ankle is at `ankle` rad at heel strike. The left foot stays in the air."""
+    n = int(6.0 / DT)
+    t = np.arange(n) * DT
+    heel_on, toe_on, off = (int(round(x / DT)) for x in (4.2, 4.2 + lag_s, 4.8))
+    force = np.zeros((n, 4, 2))
+    force[heel_on:off, 0, 1] = 300.0
+    force[toe_on:off, 1, 1] = 300.0
+    tactile = np.zeros((n, 2))
+    tactile[heel_on:off, 0] = 1.0
+    q, qd = np.zeros((n, 9)), np.zeros((n, 9))
+    q[:, 3] = ankle
+    qd[heel_on:toe_on + 1, 3] = -lowering  # segment angle rate of the right foot: +qd[3]
+    return {"t": t, "tactile": tactile, "ground_force": force, "q": q, "qd": qd,
+            "status": np.zeros(n, int)}
+
+
+@pytest.mark.parametrize("lag_s, lowering", [(0.012, 7.5), (0.040, 3.0)])
+def test_landing_measures_read_the_heel_to_toe_time_and_the_lowering_speed(lag_s, lowering):
+    params = sbbw_jax.paper_params()
+    tr = _landing_trajectory(lag_s, lowering, 0.05)
+    land = search_landing.landing_measures(tr, params)
+    np.testing.assert_allclose(land["toe_lag_s"], [lag_s], atol=DT / 2)
+    np.testing.assert_allclose(land["lowering"], [lowering], rtol=1e-12)
+    np.testing.assert_allclose(land["ankle_deg"], [np.rad2deg(0.05)], rtol=1e-12)
+
+
+def test_a_landing_before_the_steady_window_is_not_scored():
+    params = sbbw_jax.paper_params()
+    tr = _landing_trajectory(0.012, 7.5, 0.05)
+    for key in ("ground_force", "tactile", "qd"):  # the same stance 1 s earlier
+        tr[key] = np.roll(tr[key], -int(round(1.0 / DT)), axis=0)
+    assert search_landing.landing_measures(tr, params)["lowering"].size == 0
+
+
+def test_braking_knobs_set_their_values_and_nothing_else():
+    """A unit-cube point maps to each knob's range linearly and back; the FOW knobs write
+    TA's and BFL's entries of the swing synergy and its centre and width only."""
+    probe = search_landing.Probe("braking")
+    base = sbbw_jax.load_params("walk")
+    u = np.linspace(0.1, 0.9, len(probe.knobs))
+    p = probe.at(base, u)
+    np.testing.assert_allclose(probe.unit(p), u, atol=1e-6)
+    names = [k[0] for k in probe.knobs]
+    w = np.asarray(p.extensions.swing_synergy)
+    expected = np.zeros(9)
+    expected[TA] = probe.lower[names.index("swing_TA")] + u[names.index("swing_TA")] * 0.4
+    expected[BFL] = u[names.index("swing_BFL")] * 0.5
+    np.testing.assert_allclose(w, expected, rtol=1e-6)
+    np.testing.assert_array_equal(np.asarray(p.cerebellum.gk), np.asarray(base.cerebellum.gk))
+    np.testing.assert_array_equal(np.asarray(p.muscles.k_pass), np.asarray(base.muscles.k_pass))
