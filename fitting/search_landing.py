@@ -10,7 +10,7 @@ generation one vmapped batch of `--seconds` rollouts, scored in numpy on the lan
 
 - the foot's toe-lowering speed between heel and toe contact past P5's 6 rad/s, and the ankle
   at heel strike below `ANKLE_MIN_DEG` (Winter: about 0 deg);
-- the vertical GRF of a foot past 1.5 body weights (issue 3 point 8) after 2 s;
+- the vertical GRF of a foot past 1.5 body weights (issue 3 point 8; `--grf-limit`) after 2 s;
 - hinges that keep what the set meets: speed 1.21 +- 0.04 m/s, stance 59 +- 2 %, double support
   9 +- 2 %, heel-first >= 95 %, trunk within 9.5 deg, stride RMS change < 0.8 deg, step
   asymmetry < 2.5 %, and the time a joint spends on a stop not above the set's.
@@ -29,7 +29,8 @@ the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up a
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
-      [--robust EPS] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W]
+      [--robust EPS] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
+      [--grf-limit BW]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] --out DIR  # DIR/walk.json
 """
@@ -92,11 +93,11 @@ class Probe:
 
     def __init__(self, knobs: str = "printed", seconds: float = 12.0, flat_weight: float = 0.0,
                  biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
-                 lesion_weight: float = 0.0):
+                 lesion_weight: float = 0.0, grf_limit: float = 1.5):
         self.name, self.knobs = knobs, KNOB_SETS[knobs]
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
-        self.lesion_weight = lesion_weight
+        self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
         self.lock_weight = LOCK_WEIGHT if knobs == "braking" else 0.0
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
@@ -170,7 +171,7 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "slap": np.maximum(land["lowering"] - slap_from, 0).mean() / SLAP_SPEED,
         "ankle": np.maximum(ANKLE_MIN_DEG - land["ankle_deg"], 0).mean() / 5.0,
         "flat": np.maximum(0.015 - land["toe_lag_s"], 0).mean() / 0.005,
-        "grf": hinge(grf - 1.5),
+        "grf": hinge(grf - probe.grf_limit),
         "speed": hinge(abs(m["speed_mps"] - 1.21) - 0.04) / 0.04,
         "stance": hinge(abs(m["stance_fraction"] - 0.59) - 0.02) / 0.01,
         "double": hinge(abs(m["double_support_fraction"] - 0.09) - 0.02) / 0.01,
@@ -317,11 +318,13 @@ def main(argv=None):
     parser.add_argument("--biphasic-weight", type=float, default=0.0)
     parser.add_argument("--smooth-weight", type=float, default=0.0)
     parser.add_argument("--lesion-weight", type=float, default=0.0)
+    parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
+                        help="the GRF term's hinge (point 8: 1.5 BW)")
     parser.add_argument("--out", default="fitting/out/landing",
                         help="export: the folder of walk.json and changes.txt")
     args = parser.parse_args(argv)
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
-                  args.smooth_weight, args.lesion_weight)
+                  args.smooth_weight, args.lesion_weight, args.grf_limit)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out))
         return
