@@ -1,6 +1,8 @@
 """fitting/search_landing.py: its landing measures, its knobs, and the set it exported."""
 
+import os
 import pathlib
+import subprocess
 import sys
 
 import numpy as np
@@ -14,6 +16,8 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax.constants import BFL, TA  # noqa: E402
 
 DT = 0.0005
+RECORD = ROOT / "fitting" / "records" / "2026-12-22-landing-grf-run7.npy"
+SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
 def _landing_trajectory(lag_s: float, lowering: float, ankle: float) -> dict:
@@ -69,3 +73,15 @@ def test_braking_knobs_set_their_values_and_nothing_else():
     np.testing.assert_allclose(w, expected, rtol=1e-6)
     np.testing.assert_array_equal(np.asarray(p.cerebellum.gk), np.asarray(base.cerebellum.gk))
     np.testing.assert_array_equal(np.asarray(p.muscles.k_pass), np.asarray(base.muscles.k_pass))
+
+
+def test_the_shipped_braking_set_is_its_record_exported(tmp_path):
+    """`walk_braking` is `walk` with the braking knobs of its record, byte for byte: the
+    command, in its own process (the package's default float32, where this suite runs
+    float64); its changes file lists exactly those values."""
+    subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
+                    str(RECORD), "--knobs", "braking", "--out", str(tmp_path)], check=True,
+                   capture_output=True, env={**os.environ, "JAX_ENABLE_X64": "0"})
+    for exported, shipped in (("walk.json", "walk_braking.json"),
+                              ("changes.txt", "walk_braking.changes.txt")):
+        assert (tmp_path / exported).read_bytes() == (SHIPPED / shipped).read_bytes()
