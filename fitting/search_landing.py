@@ -28,7 +28,7 @@ the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up a
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
-      [--knobs printed|fow|braking] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
+      [--knobs printed|fow|braking|heel] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
       [--robust EPS] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
       [--grf-limit BW]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
@@ -84,7 +84,12 @@ FOW_KNOBS = [
 # docs/notes/2026-12-12-stance-knee.md, hypothesis (a)), and a cost term on the time a joint
 # spends on its stop (`LOCK_WEIGHT` per percentage point).
 BRAKING_KNOBS = FOW_KNOBS + [("swing_BFL", lambda p: p.extensions.swing_synergy, BFL, 0.0, 0.5)]
-KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS}
+# "heel" adds the heel pad's vertical stiffness relative to the toe's (`contact.heel_pad[0]`,
+# 1 as printed; the softer heel pad of issue 3's extensions), which lowers the landing's GRF
+# peak but, alone, slows the walk (session 20 notes).
+HEEL_KNOBS = [("heel_K", lambda p: p.contact.heel_pad, 0, 0.5, 1.2)]
+KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
+             "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS}
 LOCK_WEIGHT = 0.2
 
 
@@ -98,7 +103,7 @@ class Probe:
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
-        self.lock_weight = LOCK_WEIGHT if knobs == "braking" else 0.0
+        self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel") else 0.0
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
 
@@ -284,7 +289,7 @@ def show(probe: Probe, base, u):
 
 CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
-                  "extensions.swing_phase", "extensions.swing_width")
+                  "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad")
 
 
 def export(probe: Probe, base_name: str, u, out: pathlib.Path):
@@ -297,7 +302,7 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path):
     changes = fit.changes_between(base, params, [fit.Trainable(f) for f in CHANGED_FIELDS])
     (out / "changes.txt").write_text(
         f"Values moved from the shipped set '{base_name}' by fitting/search_landing.py "
-        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, session 19); every "
+        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, sessions 19-20); every "
         f"other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
     return params
 

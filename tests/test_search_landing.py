@@ -16,7 +16,7 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax.constants import BFL, TA  # noqa: E402
 
 DT = 0.0005
-RECORD = ROOT / "fitting" / "records" / "2026-12-22-landing-grf-run7.npy"
+RECORD = ROOT / "fitting" / "records" / "2026-12-22-heel-grid-walk-braking.npy"
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
@@ -76,11 +76,11 @@ def test_braking_knobs_set_their_values_and_nothing_else():
 
 
 def test_the_shipped_braking_set_is_its_record_exported(tmp_path):
-    """`walk_braking` is `walk` with the braking knobs of its record, byte for byte: the
+    """`walk_braking` is `walk` with the heel knobs of its record, byte for byte: the
     command, in its own process (the package's default float32, where this suite runs
     float64); its changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
-                    str(RECORD), "--knobs", "braking", "--out", str(tmp_path)], check=True,
+                    str(RECORD), "--knobs", "heel", "--out", str(tmp_path)], check=True,
                    capture_output=True, env={**os.environ, "JAX_ENABLE_X64": "0"})
     for exported, shipped in (("walk.json", "walk_braking.json"),
                               ("changes.txt", "walk_braking.changes.txt")):
