@@ -1,17 +1,20 @@
-"""Grid of a softer heel pad against a push-off entry around a landing-search point (session 20).
+"""Grid of a softer heel pad, a push-off entry and the ankle's reflex threshold (session 20).
 
 The base is `--params` with the knobs of a `fitting/search_landing.py` record (default: `walk`
 with session 19's run 7, the first `walk_braking`). One vmapped batch of 30 s hard-mode
-rollouts from the base's walking start: every pair of
+rollouts from the base's walking start: every triple of an offset added to the ankle's
+stretch-reflex threshold (`reflex.threshold[ANKLE]`, the onset of TA's presynaptic inhibition),
 `contact.heel_pad[0]` (the heel's vertical stiffness relative to the toe's, 1 as printed) and a
-scale of W_PG[MUSCLE, THR] (the push-off pulse's entry that holds the speed). Prints per pair:
-fell, steady speed [m/s], the peak vertical GRF after 2 s [BW] (issue 3 point 8) and the P5
-features present. `--save H,S OUT.npy` writes the pair's set as a unit-cube point of
-`fitting/search_landing.py --knobs heel`, for its `show` and `export`.
+scale of W_PG[MUSCLE, THR] (the push-off pulse's entry that holds the speed). Prints per triple:
+fell, steady speed [m/s], the peak vertical GRF after 2 s [BW] (issue 3 point 8), the median
+heel-to-toe time [ms] and the P5 features present. `--save TH,H,S OUT.npy` writes the triple's
+set as a unit-cube point of `fitting/search_landing.py --knobs heel`, for its `show` and
+`export`.
 
 Usage (from the repository root):
   python docs/notes/heel_pad_grid.py [--params walk] [--record KNOBS.npy --knobs braking] \
-      [--muscle SO] [--heels 1,0.97,0.94] [--scales 1,1.04,1.08] [--save 0.97,1.04 OUT.npy]
+      [--muscle SO] [--thresholds 0,0.01] [--heels 1,0.97] [--scales 1,1.04] \
+      [--save 0.015,0.96,1.06 OUT.npy]
 """
 
 import argparse
@@ -34,24 +37,28 @@ import search_landing  # noqa: E402
 RUN7 = ROOT / "fitting" / "records" / "2026-12-22-landing-grf-run7.npy"
 
 
-def variant(base, heel: float, muscle: int, scale: float):
-    """`base` with the heel pad's stiffness `heel` and W_PG[muscle, THR] x `scale`."""
-    p = eqx.tree_at(lambda q: q.contact.heel_pad, base, base.contact.heel_pad.at[0].set(heel))
+def variant(base, threshold: float, heel: float, muscle: int, scale: float):
+    """`base` with `threshold` added to the ankle's reflex threshold, the heel pad's stiffness
+    `heel` and W_PG[muscle, THR] x `scale`."""
+    p = eqx.tree_at(lambda q: q.reflex.threshold, base,
+                    base.reflex.threshold.at[constants.ANKLE].add(threshold))
+    p = eqx.tree_at(lambda q: q.contact.heel_pad, p, p.contact.heel_pad.at[0].set(heel))
     return eqx.tree_at(lambda q: q.pattern.synergy, p,
                        p.pattern.synergy.at[muscle, constants.THR].multiply(scale))
 
 
-def grid(base, heels, muscle: int, scales, seconds: float = 30.0):
-    """Print one row per (heel, scale) pair of one vmapped batch of rollouts."""
-    pairs = [(h, s) for h in heels for s in scales]
-    members = [variant(base, h, muscle, s) for h, s in pairs]
+def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
+    """Print one row per (threshold, heel, scale) triple of one vmapped batch of rollouts."""
+    triples = [(t, h, s) for t in thresholds for h in heels for s in scales]
+    members = [variant(base, t, h, muscle, s) for t, h, s in triples]
     start = sbbw_jax.initial_state(base, "walking")
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *members)
     out = metrics.trajectory_to_numpy(
         jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, start, seconds)))(stacked))
     weight = float(body.total_mass(base.body) * base.body.gravity)
-    print("heel_pad[0]  scale  fell  speed [m/s]  GRF after 2 s [BW]  P5 features")
-    for i, ((h, s), p) in enumerate(zip(pairs, members)):
+    print("threshold  heel_pad[0]  scale  fell  speed [m/s]  GRF after 2 s [BW]  "
+          "heel-to-toe [ms]  P5 features")
+    for i, ((t, h, s), p) in enumerate(zip(triples, members)):
         tr = {k: v[i] for k, v in out.items()}
         m = analysis.plausible_cycles(metrics.gait_metrics(tr, p), p)
         n = analysis.valid_length(tr)
@@ -59,8 +66,11 @@ def grid(base, heels, muscle: int, scales, seconds: float = 30.0):
         grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late].max() / weight
         features = [f for f, on in (m.get("pathological_features") or {}).items() if on]
         speed = "-" if m["speed_mps"] is None else f"{m['speed_mps']:.3f}"
-        print(f"{h:11.3f}  {s:5.2f}  {'yes' if m['fell'] else 'no':4s}  {speed:>11s}  "
-              f"{grf:18.3f}  {', '.join(features) or 'none'}", flush=True)
+        lag = search_landing.landing_measures(tr, p)["toe_lag_s"]
+        lag_ms = f"{1e3 * np.median(lag):.1f}" if lag.size else "-"
+        print(f"{t:+9.3f}  {h:11.3f}  {s:5.2f}  {'yes' if m['fell'] else 'no':4s}  "
+              f"{speed:>11s}  {grf:18.3f}  {lag_ms:>16s}  {', '.join(features) or 'none'}",
+              flush=True)
 
 
 def main(argv=None):
@@ -69,21 +79,23 @@ def main(argv=None):
     parser.add_argument("--record", default=str(RUN7), metavar="KNOBS.npy")
     parser.add_argument("--knobs", default="braking", choices=tuple(search_landing.KNOB_SETS))
     parser.add_argument("--muscle", default="SO", choices=constants.MUSCLES)
+    parser.add_argument("--thresholds", default="0")
     parser.add_argument("--heels", default="1,0.99,0.98,0.97,0.96,0.95,0.94")
     parser.add_argument("--scales", default="1,1.02,1.04,1.06,1.08,1.1")
-    parser.add_argument("--save", nargs=2, metavar=("H,S", "OUT.npy"))
+    parser.add_argument("--save", nargs=2, metavar=("TH,H,S", "OUT.npy"))
     parser.add_argument("--seconds", type=float, default=30.0)
     args = parser.parse_args(argv)
     base = search_landing.Probe(args.knobs).at(sbbw_jax.load_params(args.params),
                                                np.load(args.record))
     muscle = constants.MUSCLES.index(args.muscle)
     if args.save:
-        heel, scale = (float(x) for x in args.save[0].split(","))
-        u = search_landing.Probe("heel").unit(variant(base, heel, muscle, scale))
+        threshold, heel, scale = (float(x) for x in args.save[0].split(","))
+        u = search_landing.Probe("heel").unit(variant(base, threshold, heel, muscle, scale))
         np.save(args.save[1], u)
         return
-    grid(base, [float(x) for x in args.heels.split(",")], muscle,
-         [float(x) for x in args.scales.split(",")], args.seconds)
+    values = lambda text: [float(x) for x in text.split(",")]  # noqa: E731
+    grid(base, values(args.thresholds), values(args.heels), muscle, values(args.scales),
+         args.seconds)
 
 
 if __name__ == "__main__":
