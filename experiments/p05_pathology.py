@@ -1,15 +1,20 @@
 """P5: the 7 sagittal pathological features of Perry (1992) (paper Fig. 10: none present).
 
 Each feature has a quantitative criterion (`metrics.PATHOLOGICAL_CRITERIA`), evaluated over the
-analysed cycles by `gait_metrics`.
+analysed cycles by `gait_metrics`. A run on another set also measures the extended set
+`EXTENDED` (terminal-swing hamstring braking and a softer heel: README) on the same protocol,
+as a note.
 
 Usage: python experiments/p05_pathology.py [--seconds 10] [--params FILE_OR_NAME] [--quick]
 """
 
 import numpy as np
 
+import sbbw_jax
 from sbbw_jax import analysis, costs, metrics, report
 from sbbw_jax.constants import TA
+
+EXTENDED = "walk_braking"
 
 
 def main(argv=None):
@@ -49,8 +54,20 @@ def main(argv=None):
         "verdict": verdict, "criterion": "; ".join(f"{k}: {v}" for k, v in
                                                     metrics.PATHOLOGICAL_CRITERIA.items()),
         "features": features, "measures": measures,
-        "notes": [foot_slap_note(tr, m)] if features.get("foot_slap") else [],
+        "notes": ([foot_slap_note(tr, m)] if features.get("foot_slap") else [])
+                 + ([] if run.args.params == EXTENDED else [extended_note(run.seconds)]),
     })
+
+
+def extended_note(seconds: float) -> str:
+    """The features of the extended set `EXTENDED` over the same `seconds` of walking."""
+    _, m = analysis.walk(sbbw_jax.load_params(EXTENDED), seconds)
+    present = [n for n, on in m["pathological_features"].items() if on]
+    measures = m["pathological_measures"]
+    return (f"The extended set '{EXTENDED}' (FOW hamstring braking, softer heel; `--params "
+            f"{EXTENDED}`), the same {seconds:g} s: present: {', '.join(present) or 'none'} "
+            f"(foot_slap {measures['foot_slap']:.2f}, flat_foot_contact "
+            f"{measures['flat_foot_contact']:.2f} of the landings; each is present above 0.5).")
 
 
 def foot_slap_note(tr: dict, m: dict) -> str:
