@@ -62,12 +62,17 @@ def main(argv=None):
 def extended_note(seconds: float) -> str:
     """The features of the extended set `EXTENDED` over the same `seconds` of walking."""
     _, m = analysis.walk(sbbw_jax.load_params(EXTENDED), seconds)
+    head = (f"The extended set '{EXTENDED}' (FOW hamstring braking, softer heel; `--params "
+            f"{EXTENDED}`), the same {seconds:g} s: ")
+    if not m["cycles_analyzed"]:
+        return head + (analysis.fell_text(m) or "no complete cycle") + "."
     present = [n for n, on in m["pathological_features"].items() if on]
     measures = m["pathological_measures"]
-    return (f"The extended set '{EXTENDED}' (FOW hamstring braking, softer heel; `--params "
-            f"{EXTENDED}`), the same {seconds:g} s: present: {', '.join(present) or 'none'} "
-            f"(foot_slap {measures['foot_slap']:.2f}, flat_foot_contact "
-            f"{measures['flat_foot_contact']:.2f} of the landings; each is present above 0.5).")
+    share = {k: "-" if measures[k] is None else f"{measures[k]:.2f}"
+             for k in ("foot_slap", "flat_foot_contact")}
+    return head + (f"present: {', '.join(present) or 'none'} (foot_slap {share['foot_slap']}, "
+                   f"flat_foot_contact {share['flat_foot_contact']} of the landings; each is "
+                   f"present above 0.5).")
 
 
 def foot_slap_note(tr: dict, m: dict) -> str:
