@@ -47,14 +47,27 @@ def stride_rms_change_deg(tr: dict, cycle_times, n_strides: int = 5) -> float | 
                           for a, b in zip(strides[:-1], strides[1:])]))
 
 
+def peak_foot_grf_after_bw(tr: dict, params, after_s: float = 2.0) -> float | None:
+    """Peak vertical GRF of a foot (heel + toe) [body weights] over the samples after
+    `after_s` [s] and before a fall; None if there are none (point 8 without the start)."""
+    n = analysis.valid_length(tr)
+    weight = float(sbbw_jax.body.total_mass(params.body) * params.body.gravity)
+    late = tr["t"][:n] > after_s
+    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late]
+    return float(grf.max()) / weight if late.any() else None
+
+
+def time_on_a_stop_fraction(tr: dict) -> float | None:
+    """The largest fraction of the samples before a fall that a joint spends on its
+    range-of-motion stop (stop torque above `STOP_TORQUE_NM`); None for no samples."""
+    n = analysis.valid_length(tr)
+    on_stop = np.abs(tr["limit_torque"][:n]) > STOP_TORQUE_NM
+    return float(on_stop.mean(axis=0).max()) if n else None
+
+
 def walk_points(params, seconds: float = 30.0) -> dict:
     """Points 1 and 8 from one hard-mode walk."""
     tr, m = analysis.walk(params, seconds)
-    n = analysis.valid_length(tr)
-    weight = float(sbbw_jax.body.total_mass(params.body) * params.body.gravity)
-    late = tr["t"][:n] > 2.0
-    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2) / weight
-    on_stop = np.abs(tr["limit_torque"][:n]) > STOP_TORQUE_NM
     return {
         "fell": m["fell"], "fall_time_s": m["fall_time_s"], "speed_mps": m["speed_mps"],
         "stance_fraction": m["stance_fraction"],
@@ -64,10 +77,10 @@ def walk_points(params, seconds: float = 30.0) -> dict:
         "heel_first_fraction": m["heel_first_fraction"],
         "max_abs_trunk_pitch_deg": m["max_abs_trunk_pitch_deg"],
         "peak_vertical_grf_bw": m["peak_vertical_grf_bw"],
-        "peak_vertical_grf_after_2s_bw": float(grf[late].max()) if late.any() else None,
+        "peak_vertical_grf_after_2s_bw": peak_foot_grf_after_bw(tr, params),
         "peak_joint_torque_nm": m["peak_joint_torque_nm"],
         "swing_knee_flexion_deg": m["pathological_measures"]["inadequate_swing_knee_flexion"],
-        "max_time_on_a_stop_fraction": float(on_stop.mean(axis=0).max()) if n else None,
+        "max_time_on_a_stop_fraction": time_on_a_stop_fraction(tr),
     }
 
 

@@ -58,7 +58,6 @@ import p06_grf  # noqa: E402
 STEADY_S = 4.0  # s: landings after this are scored
 ANKLE_MIN_DEG = -5.0
 SLAP_SPEED = metrics.SLAP_SPEED  # rad/s
-STOP_TORQUE_NM = assess_walk.STOP_TORQUE_NM
 
 # (name, getter, index, lower, upper) of each searched value, in a unit cube.
 KNOBS = [
@@ -162,9 +161,8 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
     n = analysis.valid_length(tr)
     land = landing_measures(tr, params)
     weight = float(body.total_mass(params.body) * params.body.gravity)
-    late = tr["t"][:n] > 2.0
-    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late].max() / weight
-    on_stop = float((np.abs(tr["limit_torque"][:n]) > STOP_TORQUE_NM).mean(axis=0).max())
+    grf = assess_walk.peak_foot_grf_after_bw(tr, params)
+    on_stop = assess_walk.time_on_a_stop_fraction(tr)
     rms = assess_walk.stride_rms_change_deg(tr, m["cycle_times_s"])
     hinge = lambda x: max(float(x), 0.0)  # noqa: E731
     avg = analysis.cycle_average(tr["t"][:n], tr["ground_force"][:n, :2, 1] / weight,
@@ -225,9 +223,10 @@ def evaluator(probe: Probe, base, robust: float = 0.0):
     def evaluate(us):
         members = [probe.at(base, u) for u in np.asarray(us)]
         runs = [(p, s) for s in starts for p in members]
-        lesioned = [(lesion(p), starts[0]) for lesion in LESIONED for p in members]
+        lesioned = ([(lesion(p), starts[0]) for lesion in LESIONED for p in members]
+                    if probe.lesion_weight else [])
         stack = lambda *x: jnp.stack(x)  # noqa: E731
-        both = runs + (lesioned if probe.lesion_weight else [])
+        both = runs + lesioned
         out = metrics.trajectory_to_numpy(batched(jax.tree.map(stack, *[p for p, _ in both]),
                                                   jax.tree.map(stack, *[s for _, s in both])))
         scored = [score(probe, {k: v[i] for k, v in out.items()}, p, stop_limit)

@@ -27,11 +27,12 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import analysis, body, constants, metrics
+from sbbw_jax import analysis, constants, metrics
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fitting"))
 sys.path.insert(0, str(ROOT / "experiments"))
+import assess_walk  # noqa: E402
 import search_landing  # noqa: E402
 
 RUN7 = ROOT / "fitting" / "records" / "2026-12-22-landing-grf-run7.npy"
@@ -55,21 +56,19 @@ def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *members)
     out = metrics.trajectory_to_numpy(
         jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, start, seconds)))(stacked))
-    weight = float(body.total_mass(base.body) * base.body.gravity)
     print("threshold  heel_pad[0]  scale  fell  speed [m/s]  GRF after 2 s [BW]  "
           "heel-to-toe [ms]  P5 features")
     for i, ((t, h, s), p) in enumerate(zip(triples, members)):
         tr = {k: v[i] for k, v in out.items()}
         m = analysis.plausible_cycles(metrics.gait_metrics(tr, p), p)
-        n = analysis.valid_length(tr)
-        late = tr["t"][:n] > 2.0
-        grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late].max() / weight
+        grf = assess_walk.peak_foot_grf_after_bw(tr, p)
         features = [f for f, on in (m.get("pathological_features") or {}).items() if on]
         speed = "-" if m["speed_mps"] is None else f"{m['speed_mps']:.3f}"
         lag = search_landing.landing_measures(tr, p)["toe_lag_s"]
         lag_ms = f"{1e3 * np.median(lag):.1f}" if lag.size else "-"
+        grf_bw = "-" if grf is None else f"{grf:.3f}"
         print(f"{t:+9.3f}  {h:11.3f}  {s:5.2f}  {'yes' if m['fell'] else 'no':4s}  "
-              f"{speed:>11s}  {grf:18.3f}  {lag_ms:>16s}  {', '.join(features) or 'none'}",
+              f"{speed:>11s}  {grf_bw:>18s}  {lag_ms:>16s}  {', '.join(features) or 'none'}",
               flush=True)
 
 
