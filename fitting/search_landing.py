@@ -45,7 +45,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import analysis, body, fit, metrics
+from sbbw_jax import analysis, body, fit, metrics, sweep
 from sbbw_jax.constants import ANKLE, BFL, GC, RET, SO, TA, THR
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -198,12 +198,15 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
     return float(cost), out
 
 
-# Issue 3 point 9: each of these must trip or fall within `LESION_FALL_S` (Fig. 19a, b).
-LESIONED = (lambda p: eqx.tree_at(lambda q: q.cerebellum.gk, p, p.cerebellum.gk * jnp.asarray(
-                [0.0, 1.0], p.cerebellum.gk.dtype)),
-            lambda p: eqx.tree_at(lambda q: q.cerebellum.gk, p, p.cerebellum.gk * jnp.asarray(
-                [1.0, 0.3], p.cerebellum.gk.dtype)))
+# Issue 3 point 9: each of these (Fig. 19a, b) must trip or fall within `LESION_FALL_S`.
+POINT9_LESIONS = sweep.lesion_axis(("no_com_loop", "weak_trunk_loop"))
 LESION_FALL_S = 10.0
+
+
+def lesioned_copies(params) -> list:
+    """`params` under each of `POINT9_LESIONS` (`sweep.LESIONS`' scale factors)."""
+    batch = sweep.grid_members(params, [POINT9_LESIONS]).params
+    return [jax.tree.map(lambda x: x[i], batch) for i in range(len(POINT9_LESIONS))]
 
 
 def evaluator(probe: Probe, base, robust: float = 0.0):
@@ -223,8 +226,8 @@ def evaluator(probe: Probe, base, robust: float = 0.0):
     def evaluate(us):
         members = [probe.at(base, u) for u in np.asarray(us)]
         runs = [(p, s) for s in starts for p in members]
-        lesioned = ([(lesion(p), starts[0]) for lesion in LESIONED for p in members]
-                    if probe.lesion_weight else [])
+        copies = [lesioned_copies(p) for p in members] if probe.lesion_weight else []
+        lesioned = [(c[i], starts[0]) for i in range(len(POINT9_LESIONS)) for c in copies]
         stack = lambda *x: jnp.stack(x)  # noqa: E731
         both = runs + lesioned
         out = metrics.trajectory_to_numpy(batched(jax.tree.map(stack, *[p for p, _ in both]),
@@ -237,7 +240,7 @@ def evaluator(probe: Probe, base, robust: float = 0.0):
             fall_s = np.where(down.any(axis=1), down.argmax(axis=1) * base.config.dt,
                               probe.seconds)
             survived = np.clip((fall_s - LESION_FALL_S + 2.0) / 2.0, 0.0, 1.0)
-            costs = costs + probe.lesion_weight * survived.reshape(len(LESIONED), -1).sum(0)
+            costs = costs + probe.lesion_weight * survived.reshape(len(POINT9_LESIONS), -1).sum(0)
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
         if probe.smooth_weight:
             hard_speed = [m.get("speed_mps") for _, m in scored[:len(members)]]
