@@ -10,9 +10,11 @@ Measures, on this machine and in one run:
   JAX's one CPU device and split over one CPU device per core
   (`--xla_force_host_platform_device_count`, each device a slice of the batch);
 - the reverse-mode gradient of a gait cost (-(final COM x) + mean squared trunk pitch, smooth
-  thresholds) through `--seconds`, from the paper's walking start and from a standing start
-  with tonic TA/SO co-activation: time relative to the forward cost, XLA's peak buffer size and
-  the worker's peak RSS;
+  thresholds) through `--seconds` with respect to the controller's parameters
+  (`params.NEURAL_GROUPS`, what fits and P12 differentiate), from the paper's walking start
+  and from a standing start with tonic TA/SO co-activation, and from the walking start with
+  respect to every inexact parameter (anthropometry, muscles and contact too): time relative
+  to the forward cost, XLA's peak buffer size and the worker's peak RSS;
 - compile times (trace + lower + compile) of the rollout and of its gradient, cold, and the
   gradient's again from JAX's persistent compilation cache (`sbbw_jax.compile_cache`);
 - float32 and float64 (each in its own worker process, so the x64 flag and the peak RSS are
@@ -187,6 +189,11 @@ def worker_forward(args):
     return result
 
 
+# name -> (start, parameters differentiated): the controller's (the target) or every one
+GRADIENT_CASES = {"walking": ("walking", "controller"), "standing": ("standing", "controller"),
+                  "walking, every parameter": ("walking", "all")}
+
+
 def worker_gradient(args):
     """Reverse-mode gradient of a gait cost through `args.seconds`, smooth thresholds."""
     jax = _jax_setup(args.dtype)
@@ -195,6 +202,7 @@ def worker_gradient(args):
     import numpy as np
 
     import sbbw_jax
+    from sbbw_jax.params import neural_filter
     from sbbw_jax.simulate import drive_sequence, is_checkpointed, n_steps_for, rollout
 
     cache = tempfile.TemporaryDirectory(prefix="sbbw-bench-cache-")  # for the warm-cache row
@@ -205,11 +213,12 @@ def worker_gradient(args):
     result = {"dtype": str(jnp.result_type(float)), "steps": n, "seconds": args.seconds,
               "checkpoint_every": base.config.checkpoint_every,
               "checkpointed": is_checkpointed(base, n)}
-    for start in ("walking", "standing"):
+    for case, (start, wrt) in GRADIENT_CASES.items():
         params = base if start == "walking" else _standing(base)
         state = sbbw_jax.initial_state(params, start)
         drive = drive_sequence(None, n, state.t.dtype)
-        diff, static = eqx.partition(params, eqx.is_inexact_array)
+        diff, static = eqx.partition(
+            params, neural_filter(params) if wrt == "controller" else eqx.is_inexact_array)
 
         def cost(diff, s, d):
             final, out = rollout(eqx.combine(diff, static), s, d, n)
@@ -226,7 +235,7 @@ def worker_gradient(args):
         leaves = jax.tree_util.tree_leaves(g)
         finite = bool(all(bool(jnp.all(jnp.isfinite(x))) for x in leaves))
         norm = float(np.sqrt(sum(np.sum(np.asarray(x, np.float64) ** 2) for x in leaves)))
-        result[start] = {
+        result[case] = {
             "forward_s": t_fwd, "gradient_s": t_grad, "ratio": t_grad / t_fwd,
             "compile_forward_s": compile_fwd, "compile_gradient_s": compile_grad,
             "compile_gradient_warm_cache_s": compile_grad_warm,
@@ -445,14 +454,14 @@ def _table(results, args):
         if "error" in g:
             rows.append((f"[{dtype}] gradient worker failed", g["error"], "", "", ""))
         else:
-            for start in ("walking", "standing"):
+            for start, (_, wrt) in GRADIENT_CASES.items():
                 s = g.get(start, {})
                 rows += [
                     (f"[{dtype}] grad {args.seconds:g} s ({start}): forward", s.get("forward_s"),
                      "s", "", ""),
                     (f"[{dtype}] grad {args.seconds:g} s ({start}): value_and_grad",
                      s.get("gradient_s"), "s", f"{s.get('ratio', float('nan')):.2f}x forward",
-                     "<= 4x"),
+                     "<= 4x" if wrt == "controller" else ""),
                     (f"[{dtype}] grad ({start}): finite, |grad|",
                      f"{s.get('finite')}, {_fmt(s.get('grad_norm'))}", "", "", "finite"),
                     (f"[{dtype}] grad ({start}): XLA peak buffers", s.get("xla_peak_mb"), "MB",

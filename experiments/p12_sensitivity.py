@@ -20,10 +20,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from sbbw_jax import analysis, report, sweep
+from sbbw_jax.params import NEURAL_GROUPS
 from sbbw_jax.simulate import simulate
 
 PAPER_UNSTABLE = {"gk1 x1.3", "gk2 x1.3", "F2 x1.3", "I2 x0.7", "gk2 x0.7"}
-NEURAL = ("pattern", "reflex", "cerebellum", "delays", "motor")
 
 
 def _extra(parser):
@@ -40,13 +40,13 @@ def _leaves(tree, prefix):
 
 def gradients(params, horizon: float):
     def measures(neural):
-        p = eqx.tree_at(lambda q: tuple(getattr(q, g) for g in NEURAL), params, neural)
+        p = eqx.tree_at(lambda q: tuple(getattr(q, g) for g in NEURAL_GROUPS), params, neural)
         from sbbw_jax.state import initial_state
         tr = simulate(p, initial_state(p), horizon)
         speed = (tr.com[-1, 0] - tr.com[0, 0]) / horizon
         upright = jnp.mean(tr.q[:, 2] ** 2)
         return jnp.stack([speed, upright])
-    neural = tuple(getattr(params, g) for g in NEURAL)
+    neural = tuple(getattr(params, g) for g in NEURAL_GROUPS)
     value = measures(neural)
     jac = jax.jacrev(measures)(neural)
     return np.asarray(value), jac, neural
@@ -81,7 +81,7 @@ def main(argv=None):
         value, jac, neural = np.full(2, np.nan), (), ()
     else:
         value, jac, neural = gradients(ps, horizon)
-    for g, leaf_tree, d_group in zip(NEURAL[:len(neural)], neural, jac, strict=True):
+    for g, leaf_tree, d_group in zip(NEURAL_GROUPS[:len(neural)], neural, jac, strict=True):
         vals = _leaves(leaf_tree, g)
         ds = _leaves(jax.tree.map(lambda x: x[0], d_group), g)
         du = _leaves(jax.tree.map(lambda x: x[1], d_group), g)

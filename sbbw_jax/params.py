@@ -14,6 +14,7 @@ import dataclasses
 from typing import Literal
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -317,6 +318,21 @@ class ModelParams(eqx.Module):
     smoothing: Smoothing
     extensions: ExtensionParams
     config: Config = eqx.field(static=True)
+
+
+NEURAL_GROUPS = ("pattern", "reflex", "cerebellum", "delays", "motor")
+"""The groups of `ModelParams` that are the controller's (pattern generator and synergies,
+segmental reflexes, cerebellar loops, delays, descending and tonic drive): the parameters of
+P12's local sensitivities and of the benchmark's gradient; the rest is the plant's
+(anthropometry, muscles, contact, joint stops) or the rollout's set-up."""
+
+
+def neural_filter(params: ModelParams) -> ModelParams:
+    """Filter pytree for `eqx.partition`: True at each inexact array of the `NEURAL_GROUPS`."""
+    spec = jax.tree.map(lambda _: False, params)
+    return eqx.tree_at(lambda p: tuple(getattr(p, g) for g in NEURAL_GROUPS), spec,
+                       tuple(jax.tree.map(eqx.is_inexact_array, getattr(params, g))
+                             for g in NEURAL_GROUPS))
 
 
 # ---------------------------------------------------------------------------------------

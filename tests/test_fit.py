@@ -18,6 +18,7 @@ import pytest
 import sbbw_jax
 from sbbw_jax import fit, transforms
 from sbbw_jax.checkpoint import CheckpointError, CheckpointManager
+from sbbw_jax.params import NEURAL_GROUPS, neural_filter
 
 from helpers import sigkill_after_checkpoint
 
@@ -118,6 +119,17 @@ def test_trainable_filter_partitions_exactly_the_listed_fields(params):
                                          r"strictly inside"):
         fit.make_parametrization(params, [fit.Trainable("cerebellum.gk", lower=0.0,
                                                         upper=10.0)])
+
+
+def test_neural_filter_selects_every_controller_array_and_nothing_else(params):
+    diff, static = eqx.partition(params, neural_filter(params))
+    paths = [jtu.keystr(k) for k, _ in jtu.tree_leaves_with_path(diff)]
+    assert {p.split(".")[1].split("[")[0] for p in paths} == set(NEURAL_GROUPS)
+    expected = sum(len([x for x in jtu.tree_leaves(getattr(params, g))
+                        if eqx.is_inexact_array(x)]) for g in NEURAL_GROUPS)
+    assert len(paths) == expected > 20
+    assert static.body.mass is params.body.mass and static.muscles.k_pass is not None
+    assert static.cerebellum.gk is None and diff.cerebellum.gk is params.cerebellum.gk
 
 
 def test_parametrization_round_trip_masks_and_bounds(params):
