@@ -16,8 +16,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from sbbw_jax import analysis, report
+from sbbw_jax import analysis, metrics, report
 from sbbw_jax import body as body_
+from sbbw_jax.simulate import simulate
 
 MAX_KG = 40.0
 PAPER_KG = 10.0
@@ -36,6 +37,39 @@ def heavier(params, dm):
     return eqx.tree_at(lambda p: (p.body.mass, p.body.inertia), params,
                        (params.body.mass.at[0].add(dm),
                         params.body.inertia.at[0].multiply(scale)))
+
+
+def speed_note(params, state, after: float) -> str:
+    """How the walk takes the +10 kg: speed, cadence and stride length (2 x speed / cadence),
+    heel-first landings, step asymmetry and mean trunk pitch of the rollouts after t_add, with
+    and without the load (`metrics.gait_metrics`, its last complete cycles)."""
+    rows = []
+    for dm in (0.0, PAPER_KG):
+        p = heavier(params, jnp.asarray(dm, params.body.mass.dtype))
+        tr = metrics.trajectory_to_numpy(simulate(p, state, after))
+        m = metrics.gait_metrics(tr, p)
+        n = analysis.valid_length(tr)
+        stride = (None if None in (m["speed_mps"], m["cadence_steps_per_min"])
+                  else 2 * m["speed_mps"] / (m["cadence_steps_per_min"] / 60))
+        rows.append({"speed": m["speed_mps"], "cadence": m["cadence_steps_per_min"],
+                     "stride": stride, "heel": m["heel_first_fraction"],
+                     "asym": m["step_length_asymmetry"],
+                     "pitch": float(np.rad2deg(tr["q"][:n, 2].mean()))})
+    a, b = rows
+
+    def pair(key, spec=".3g"):
+        return f"{analysis.fmt(a[key], spec)} -> {analysis.fmt(b[key], spec)}"
+    same = all(None not in (a[k], b[k]) and abs(b[k] - a[k]) < tol * abs(a[k])
+               for k, tol in (("cadence", 0.01), ("stride", 0.03)))
+    return (f"With +{PAPER_KG:g} kg against without (the last complete cycles of the "
+            f"{after:g} s after t_add): speed {pair('speed')} m/s, cadence "
+            f"{pair('cadence', '.1f')} steps/min (the pattern generator's clock f_PG), stride "
+            f"length {pair('stride')} m (2 x speed / cadence), heel-first landings "
+            f"{pair('heel', '.2f')}, step-length asymmetry {pair('asym', '.2f')}, mean trunk "
+            f"pitch {pair('pitch', '.1f')} deg."
+            + (" Cadence and stride stay within 1 % and 3 %, so the speed does too: the load "
+               "shows in the landings, not in a shorter stride, which is what the paper's "
+               "slower walk at the same f_PG would need." if same else ""))
 
 
 def main(argv=None):
@@ -71,6 +105,11 @@ def main(argv=None):
     ax.set_title(f"P11 trunk mass added at t = {t_add:.2f} s (red: fell)"
                  + (" - the walk had already fallen" if fell_before else ""), fontsize="small")
     fig.savefig(run.figure_path("mass_increase.png"), dpi=100)
+    notes = ["The sudden increase is emulated by a second rollout from the walking state "
+             "at t_add with body.mass[0] (and inertia[0]) increased; speed is the COM "
+             "travel over the rollout after t_add divided by its length."]
+    if not fell_before and not any(res["fell"][:2]):
+        notes.append(speed_note(p, state, after))
     if fell_before:
         verdict = (f"not reproduced: the walk fell at {float(state.fall_time):.2f} s, before "
                    f"the mass is added at {t_add:.2f} s")
@@ -89,9 +128,7 @@ def main(argv=None):
                      f"{run.args.points} points",
         "max_added_kg": best, "bisection": found, "shown_kg": shown,
         "speed_after_mps": speeds, "t_add_s": t_add, "settings": {"after_s": after},
-        "notes": ["The sudden increase is emulated by a second rollout from the walking state "
-                  "at t_add with body.mass[0] (and inertia[0]) increased; speed is the COM "
-                  "travel over the rollout after t_add divided by its length."],
+        "notes": notes,
     })
 
 

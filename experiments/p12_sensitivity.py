@@ -24,6 +24,7 @@ from sbbw_jax.params import NEURAL_GROUPS
 from sbbw_jax.simulate import simulate
 
 PAPER_UNSTABLE = {"gk1 x1.3", "gk2 x1.3", "F2 x1.3", "I2 x0.7", "gk2 x0.7"}
+MAX_CHANGE = (3.0, 0.95)  # |scale - 1| searched for an instability onset: up to x4, down to x0.05
 
 
 def _extra(parser):
@@ -50,6 +51,54 @@ def gradients(params, horizon: float):
     value = measures(neural)
     jac = jax.jacrev(measures)(neural)
     return np.asarray(value), jac, neural
+
+
+def instability_onsets(params, labels, seconds: float, rounds: int) -> dict:
+    """For variants (labels like `gk2 x1.3`) that stay up here: the change of the same
+    parameter in the same direction at which the walk first falls within `seconds`, by batched
+    bisection of |scale - 1| up to `MAX_CHANGE` (x4 up, x0.05 down); label -> (status,
+    largest surviving scale, first falling scale or None)."""
+    names = [label.split(" x")[0] for label in labels]
+    signs = np.array([1.0 if float(label.split(" x")[1]) > 1 else -1.0 for label in labels])
+    targets = tuple(dict.fromkeys(names))
+    paths = tuple(sweep.SENSITIVITY[n] for n in targets)
+
+    def survives(changes):
+        rows = np.ones((changes.size, len(paths)))
+        for i, (name, sign) in enumerate(zip(names, signs, strict=True)):
+            rows[i * changes.shape[1]:(i + 1) * changes.shape[1], targets.index(name)] = \
+                1 + sign * changes[i]
+        axis = sweep.Axis(name="onset", labels=tuple(f"m{i}" for i in range(len(rows))),
+                          targets=paths, values=rows, mode="scale")
+        fell = sweep.run_sweep(params, [axis], seconds, progress=False).summary["fell"]
+        return ~np.asarray(fell, bool).reshape(changes.shape)
+
+    lo = np.abs([float(label.split(" x")[1]) - 1 for label in labels])
+    hi = np.where(signs > 0, MAX_CHANGE[0], MAX_CHANGE[1])
+    found = analysis.bisect_batched(survives, lo, hi, rounds, points=5)
+    return {label: (status, 1 + sign * best, None if np.isnan(fail) else 1 + sign * fail)
+            for label, sign, status, best, fail in zip(labels, signs, found["status"],
+                                                       found["best"], found["first_fail"],
+                                                       strict=True)}
+
+
+def onsets_note(onsets: dict) -> str:
+    """One sentence on where the paper's instabilities that do not appear at +-30 % lie."""
+    parts = []
+    for label, (status, best, fail) in onsets.items():
+        if status == "hi survives":
+            parts.append(f"{label}: stays up to x{best:.2f}")
+        elif status == "bracketed":
+            parts.append(f"{label}: falls from x{fail:.2f} (x{best:.2f} stays up)")
+        else:
+            parts.append(f"{label}: falls in this batch though it stayed up in the "
+                         f"+-30 % sweep (marginal: batches round differently)")
+    every = all(status == "bracketed" for status, _, _ in onsets.values())
+    return ("Where the paper's other instabilities lie here (the same rollouts, the same "
+            "parameter changed further in the same direction, batched bisection): "
+            + "; ".join(parts) + "."
+            + (" So each instability the paper reports appears here in the paper's direction, "
+               "at a larger change." if every else ""))
 
 
 def main(argv=None):
@@ -109,6 +158,15 @@ def main(argv=None):
     unstable = {k for k, v in fell.items() if v and k != "nominal"}
     variants = [k for k in labels if k != "nominal"]
     agree = sum((k in unstable) == (k in PAPER_UNSTABLE) for k in variants)
+    notes = []
+    missing = [k for k in variants if k in PAPER_UNSTABLE and k not in unstable]
+    if missing and not nominal_falls:
+        notes.append(onsets_note(instability_onsets(p, missing, run.seconds,
+                                                    rounds=0 if run.quick else 2)))
+    for k in variants:
+        if k in unstable and k not in PAPER_UNSTABLE:
+            notes.append(f"{k} falls here, where the paper's model is stable: "
+                         f"{analysis.failure_mode(trs[labels.index(k)], p)}.")
     if nominal_falls:
         verdict = (f"not reproduced: the nominal falls at "
                    f"{res.summary['fall_time_s'][0]:.2f} s, so stability changes cannot be "
@@ -130,11 +188,12 @@ def main(argv=None):
         "gradients": {"horizon_s": horizon, "smooth_eps": run.args.eps,
                       "speed_mps": float(value[0]), "stability_rad2": float(value[1]),
                       "smooth_nominal_fell_at_s": ms["fall_time_s"], "rows": rows},
-        "notes": [f"Gradients by jax.jacrev through the checkpointed rollout in smooth mode over "
-                  f"{horizon:g} s" + (f" (90 % of the smooth nominal's fall at "
-                                      f"{ms['fall_time_s']:.2f} s: after a fall the state is "
-                                      f"frozen and carries no gradient)" if ms["fell"] else "")
-                  + "; all rows in result.json."],
+        "notes": notes + [
+            f"Gradients by jax.jacrev through the checkpointed rollout in smooth mode over "
+            f"{horizon:g} s" + (f" (90 % of the smooth nominal's fall at "
+                                f"{ms['fall_time_s']:.2f} s: after a fall the state is "
+                                f"frozen and carries no gradient)" if ms["fell"] else "")
+            + "; all rows in result.json."],
     })
 
 

@@ -87,6 +87,24 @@ def population_cost(params, state, zs, hold_steps):
     return jax.vmap(cost)(zs)
 
 
+def fall_note(params, tr: dict, t_stop: float) -> str:
+    """How the best stop fails: the momentum and foot placement it starts from, the COM speed
+    when the ramp ends, and the fall's mode (`analysis.failure_mode`)."""
+    n = analysis.valid_length(tr)
+    heels = tr["contact_position"][0, [0, 2], 0]  # right, left heel x at t_stop
+    ramp_end = t_stop + RAMP_SEGS * SEG_S
+    i = min(int(np.searchsorted(tr["t"], ramp_end)), n - 1)
+    return (f"Why it does not stop: the stop starts at a COM speed of "
+            f"{tr['com_velocity'][0, 0]:.2f} m/s with the heels {abs(heels[0] - heels[1]):.2f} "
+            f"m apart (the standing schedule was found for the feet side by side at rest); at "
+            f"{tr['t'][i]:.2f} s" + (" (the schedule's end)" if tr["t"][i] >= ramp_end else
+                                    " (the fall, before the schedule ends)")
+            + f" the COM moves at {tr['com_velocity'][i, 0]:.2f} m/s; "
+            + ("it ends in a " + analysis.failure_mode(tr, params) if n < len(tr["t"]) else
+               f"it stays up but still moves at {tr['com_velocity'][n - 1, 0]:.2f} m/s")
+            + ".")
+
+
 def main(argv=None):
     from cmaes import CMA
     run = report.experiment_args(__doc__, "P15", seconds=0.0, quick_seconds=0.0, argv=argv,
@@ -117,7 +135,8 @@ def main(argv=None):
     z = jnp.asarray(best[1])
     _, outs = stop_rollout(p, state, z, hold_steps, outputs=True)
     tr = {k: np.asarray(getattr(outs, k)) for k in ("t", "q", "qd", "com", "com_velocity",
-                                                    "status")}
+                                                    "status", "ground_force",
+                                                    "contact_position")}
     n = analysis.valid_length(tr)
     stood = n == len(tr["t"])
     final_speed = float(tr["com_velocity"][n - 1, 0])
@@ -141,6 +160,7 @@ def main(argv=None):
                "stands still but from a non-walking state" if still else
                f"not reproduced: {'fell' if not stood else 'still moving'} after the best "
                f"fitted schedule")
+    notes = [] if still else [fall_note(p, tr, t_stop)]
     return report.finish(run, {
         "id": "P15", "result": "stopping to a stand",
         "paper": "the paper's model could NOT: a target to beat",
@@ -154,6 +174,7 @@ def main(argv=None):
                      f"starting from steady walking",
         "best_cost": best[0], "best_z": best[1], "ramp_s": float(ramp), "t_stop_s": t_stop,
         "history": history, "settings": {"generations": gens, "hold_s": hold},
+        "notes": notes,
     })
 
 
