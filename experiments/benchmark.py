@@ -26,7 +26,8 @@ Measures, on this machine and in one run:
   GFLOP/s of this machine.
 
 Every number is the median of `--repeats` timed calls after one warm-up call, with
-`block_until_ready`. Usage:
+`block_until_ready`; the gradient and its forward are timed in alternation, so their ratio
+compares calls made on the same machine state. Usage:
 
     python experiments/benchmark.py [--quick] [--json FILE] [--skip-mujoco] [--skip-mjx]
 """
@@ -52,13 +53,21 @@ def _median(xs):
 
 def _timed(fn, repeats):
     """Median wall time [s] of `fn()` over `repeats` calls, after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+    return _timed_alternating((fn,), repeats)[0]
+
+
+def _timed_alternating(fns, repeats):
+    """Median wall time [s] of each of `fns` over `repeats` rounds that call each once in
+    turn, after one warm-up call each: a ratio of two such times sees the same machine."""
+    for fn in fns:
         fn()
-        times.append(time.perf_counter() - t0)
-    return _median(times)
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, ts in zip(fns, times, strict=True):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+    return [_median(ts) for ts in times]
 
 
 def _peak_rss_mb():
@@ -226,11 +235,12 @@ def worker_gradient(args):
             return -out.com[-1, 0] + jnp.mean(out.q[:, 2] ** 2)
 
         fwd, compile_fwd = _compile(jax, cost, diff, state, drive)
-        t_fwd = _timed(lambda: fwd(diff, state, drive).block_until_ready(), args.repeats)
         grad, compile_grad = _compile(jax, jax.value_and_grad(cost), diff, state, drive)
         jax.clear_caches()  # the same compile again: loaded from the persistent cache
         compile_grad_warm = _compile(jax, jax.value_and_grad(cost), diff, state, drive)[1]
-        t_grad = _timed(lambda: jax.block_until_ready(grad(diff, state, drive)), args.repeats)
+        t_fwd, t_grad = _timed_alternating(
+            (lambda: fwd(diff, state, drive).block_until_ready(),
+             lambda: jax.block_until_ready(grad(diff, state, drive))), args.repeats)
         value, g = grad(diff, state, drive)
         leaves = jax.tree_util.tree_leaves(g)
         finite = bool(all(bool(jnp.all(jnp.isfinite(x))) for x in leaves))
