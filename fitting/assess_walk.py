@@ -57,6 +57,24 @@ def peak_foot_grf_after_bw(tr: dict, params, after_s: float = 2.0) -> float | No
     return float(grf.max()) / weight if late.any() else None
 
 
+def peak_foot_grf_moment(tr: dict) -> dict | None:
+    """When and where the whole run's peak vertical foot GRF falls, before a fall: its time
+    [s] and foot ("right"/"left"), and that foot's heel at the start: height above the lowest
+    contact point [m], first touch [s] and vertical speed just before it [m/s]."""
+    n = analysis.valid_length(tr)
+    if n < 2:
+        return None
+    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)
+    i, foot = np.unravel_index(int(np.argmax(grf)), grf.shape)
+    heel_y = tr["contact_position"][:n, 2 * foot, 1]
+    touch = int(np.argmax(tr["ground_force"][:n, 2 * foot, 1] > 0))
+    speed = (heel_y[touch] - heel_y[touch - 1]) / (tr["t"][touch] - tr["t"][touch - 1]) \
+        if touch else 0.0
+    return {"t_s": float(tr["t"][i]), "foot": ("right", "left")[foot],
+            "heel_height_at_start_m": float(heel_y[0] - tr["contact_position"][0, :, 1].min()),
+            "heel_first_touch_s": float(tr["t"][touch]), "heel_touch_speed_mps": float(speed)}
+
+
 def time_on_a_stop_fraction(tr: dict) -> float | None:
     """The largest fraction of the samples before a fall that a joint spends on its
     range-of-motion stop (stop torque above `STOP_TORQUE_NM`); None for no samples."""
@@ -77,6 +95,7 @@ def walk_points(params, seconds: float = 30.0) -> dict:
         "heel_first_fraction": m["heel_first_fraction"],
         "max_abs_trunk_pitch_deg": m["max_abs_trunk_pitch_deg"],
         "peak_vertical_grf_bw": m["peak_vertical_grf_bw"],
+        "peak_vertical_grf_moment": peak_foot_grf_moment(tr),
         "peak_vertical_grf_after_2s_bw": peak_foot_grf_after_bw(tr, params),
         "peak_joint_torque_nm": m["peak_joint_torque_nm"],
         "swing_knee_flexion_deg": m["pathological_measures"]["inadequate_swing_knee_flexion"],
@@ -164,7 +183,7 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
          _ok(walk["heel_first_fraction"], lambda v: v >= 0.9)),
         ("8", "trunk pitch within 10 deg", walk["max_abs_trunk_pitch_deg"],
          _ok(walk["max_abs_trunk_pitch_deg"], lambda v: v <= 10)),
-        ("8", "peak vertical GRF <= 1.5 BW", walk["peak_vertical_grf_bw"],
+        ("8", "peak vertical GRF <= 1.5 BW", _grf_text(walk),
          _ok(walk["peak_vertical_grf_bw"], lambda v: v <= 1.5)),
         ("8", "  same, after the first 2 s", walk["peak_vertical_grf_after_2s_bw"],
          _ok(walk["peak_vertical_grf_after_2s_bw"], lambda v: v <= 1.5)),
@@ -184,6 +203,20 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
          None if "none" not in lesions else not lesions["none"]["fell"]),
     ]
     return [{"point": p, "target": t, "measured": v, "met": ok} for p, t, v, ok in rows]
+
+
+def _grf_text(walk: dict) -> str:
+    """The whole run's peak GRF [BW] with when and where it fell; for a peak in the first
+    landing after the start, the landing heel's height at t = 0 and its touch-down speed."""
+    bw, at = walk["peak_vertical_grf_bw"], walk.get("peak_vertical_grf_moment")
+    if bw is None or at is None:
+        return _text(bw)
+    text = f"{bw:.3g} ({at['foot']} foot, {at['t_s']:.2f} s"
+    if at["heel_first_touch_s"] <= at["t_s"] < at["heel_first_touch_s"] + 0.2:
+        text += (f": its first landing, the heel {100 * at['heel_height_at_start_m']:.1f} cm "
+                 f"up at t = 0, touching down at {at['heel_first_touch_s']:.3f} s at "
+                 f"{abs(at['heel_touch_speed_mps']):.2f} m/s")
+    return text + ")"
 
 
 def _text(v):
