@@ -58,8 +58,9 @@ def instability_onsets(params, labels, seconds: float, rounds: int) -> dict:
     parameter in the same direction at which the walk first falls within `seconds`, by batched
     bisection of |scale - 1| up to `MAX_CHANGE` (x4 up, x0.05 down); label -> (status,
     largest surviving scale, first falling scale or None)."""
-    names = [label.split(" x")[0] for label in labels]
-    signs = np.array([1.0 if float(label.split(" x")[1]) > 1 else -1.0 for label in labels])
+    names, scales = zip(*((name, float(x)) for name, x in
+                          (label.split(" x") for label in labels)), strict=True)
+    signs = np.sign(np.asarray(scales) - 1)
     targets = tuple(dict.fromkeys(names))
     paths = tuple(sweep.SENSITIVITY[n] for n in targets)
 
@@ -73,7 +74,7 @@ def instability_onsets(params, labels, seconds: float, rounds: int) -> dict:
         fell = sweep.run_sweep(params, [axis], seconds, progress=False).summary["fell"]
         return ~np.asarray(fell, bool).reshape(changes.shape)
 
-    lo = np.abs([float(label.split(" x")[1]) - 1 for label in labels])
+    lo = np.abs(np.asarray(scales) - 1)
     hi = np.where(signs > 0, MAX_CHANGE[0], MAX_CHANGE[1])
     found = analysis.bisect_batched(survives, lo, hi, rounds, points=5)
     return {label: (status, 1 + sign * best, None if np.isnan(fail) else 1 + sign * fail)

@@ -89,7 +89,8 @@ def population_cost(params, state, zs, hold_steps):
 
 def fall_note(params, tr: dict, t_stop: float) -> str:
     """How the best stop fails: the momentum and foot placement it starts from, the COM speed
-    when the ramp ends, and the fall's mode (`analysis.failure_mode`)."""
+    when the command schedule ends (or at the fall, if sooner), and the fall's mode
+    (`analysis.failure_mode`)."""
     n = analysis.valid_length(tr)
     heels = tr["contact_position"][0, [0, 2], 0]  # right, left heel x at t_stop
     ramp_end = t_stop + RAMP_SEGS * SEG_S

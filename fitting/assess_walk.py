@@ -47,14 +47,18 @@ def stride_rms_change_deg(tr: dict, cycle_times, n_strides: int = 5) -> float | 
                           for a, b in zip(strides[:-1], strides[1:])]))
 
 
+def foot_vertical_grf(tr: dict, n: int) -> np.ndarray:
+    """Vertical GRF of each foot (heel + toe) [N] over the first `n` samples, (n, 2)."""
+    return tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)
+
+
 def peak_foot_grf_after_bw(tr: dict, params, after_s: float = 2.0) -> float | None:
     """Peak vertical GRF of a foot (heel + toe) [body weights] over the samples after
     `after_s` [s] and before a fall; None if there are none (point 8 without the start)."""
     n = analysis.valid_length(tr)
     weight = float(sbbw_jax.body.total_mass(params.body) * params.body.gravity)
     late = tr["t"][:n] > after_s
-    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)[late]
-    return float(grf.max()) / weight if late.any() else None
+    return float(foot_vertical_grf(tr, n)[late].max()) / weight if late.any() else None
 
 
 def peak_foot_grf_moment(tr: dict) -> dict | None:
@@ -64,7 +68,7 @@ def peak_foot_grf_moment(tr: dict) -> dict | None:
     n = analysis.valid_length(tr)
     if n < 2:
         return None
-    grf = tr["ground_force"][:n, :, 1].reshape(n, 2, 2).sum(axis=2)
+    grf = foot_vertical_grf(tr, n)
     i, foot = np.unravel_index(int(np.argmax(grf)), grf.shape)
     heel_y = tr["contact_position"][:n, 2 * foot, 1]
     touch = int(np.argmax(tr["ground_force"][:n, 2 * foot, 1] > 0))
