@@ -78,6 +78,67 @@ def safe_divide(numerator, denominator, fallback=0.0):
     return jnp.where(nonzero, numerator / jnp.where(nonzero, denominator, 1.0), fallback)
 
 
+# Cephes' minimax polynomials for sin and cos on [-pi/4, pi/4] (S. L. Moshier, Cephes Math
+# Library, sinf.c and sin.c), highest power first, and pi/2 split in three parts whose products
+# with the quadrant number are exact (Cody-Waite reduction).
+_SINCOS_COEFFICIENTS = {
+    "float32": dict(
+        sin=(-1.9515295891e-4, 8.3321608736e-3, -1.6666654611e-1),
+        cos=(2.443315711809948e-5, -1.388731625493765e-3, 4.166664568298827e-2),
+        half_pi=(1.5703125, 4.837512969970703125e-4, 7.54978995489188216e-8)),
+    "float64": dict(
+        sin=(1.58962301576546568060e-10, -2.50507477628578072866e-8,
+             2.75573136213857245213e-6, -1.98412698295895385996e-4,
+             8.33333333332211858878e-3, -1.66666666666666307295e-1),
+        cos=(-1.13585365213876817300e-11, 2.08757008419747316778e-9,
+             -2.75573141792967388112e-7, 2.48015872888517045348e-5,
+             -1.38888888888730564116e-3, 4.16666666666665929218e-2),
+        half_pi=(1.57079625129699707031e0, 7.54978941586159635335e-8,
+                 5.39030285815811905290e-15)),
+}
+
+
+@jax.custom_jvp
+def sincos(x):
+    """`(cos(x), sin(x))` elementwise, float32 or float64, for |x| < 1e5 rad.
+
+    XLA's CPU backend calls libm's scalar sin and cos once per element, and once more in every
+    fused kernel that reads them; these polynomials are arithmetic that vectorizes and fuses
+    (the step's rollouts run 1.1x faster in float32 and 1.4x in float64,
+    docs/notes/performance.md, session 22). Error at most 2 ulp of 1 (tests/test_body.py).
+    Other dtypes fall back to `jnp.cos` and `jnp.sin`.
+    """
+    coefficients = _SINCOS_COEFFICIENTS.get(jnp.result_type(x).name)
+    if coefficients is None:
+        return jnp.cos(x), jnp.sin(x)
+    quadrant = jnp.round(x * (2 / jnp.pi))
+    r = x
+    for part in coefficients["half_pi"]:
+        r = r - quadrant * part
+    z = r * r
+
+    def horner(c):
+        value = c[0]
+        for a in c[1:]:
+            value = value * z + a
+        return value
+
+    sin_r = r + r * z * horner(coefficients["sin"])
+    cos_r = 1 - 0.5 * z + z * z * horner(coefficients["cos"])
+    q = quadrant.astype(jnp.int32) & 3  # x = r + q pi/2 (mod 2 pi)
+    swap = (q & 1) == 1
+    sin = jnp.where(swap, cos_r, sin_r)
+    cos = jnp.where(swap, sin_r, cos_r)
+    return jnp.where((q == 1) | (q == 2), -cos, cos), jnp.where(q >= 2, -sin, sin)
+
+
+@sincos.defjvp
+def _sincos_jvp(primals, tangents):
+    (x,), (dx,) = primals, tangents
+    cos, sin = sincos(x)
+    return (cos, sin), (-sin * dx, cos * dx)
+
+
 def gauss_jordan(a, b):
     """x with a x = b for a (..., n, n), b (..., n, k): Gauss-Jordan elimination without
     pivoting, unrolled (callers' matrices are diagonally dominant enough).

@@ -45,11 +45,12 @@ def segment_angles(q: Float[Array, "9"]) -> Float[Array, "7"]:
 
 
 def _down(angle):
-    return jnp.stack([jnp.sin(angle), -jnp.cos(angle)], axis=-1)
+    c, s = nx.sincos(angle)
+    return jnp.stack([s, -c], axis=-1)
 
 
 def _rotate(angle, v):
-    c, s = jnp.cos(angle), jnp.sin(angle)
+    c, s = nx.sincos(angle)
     return jnp.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=-1)
 
 
@@ -69,7 +70,8 @@ def skeleton(body: BodyParams, q: Float[Array, "9"]) -> Skeleton:
     """Forward kinematics of every joint, foot point and segment COM."""
     angles = segment_angles(q)
     hip = q[:2]
-    up = jnp.stack([jnp.sin(q[2]), jnp.cos(q[2])])
+    c, s = nx.sincos(q[2])
+    up = jnp.stack([s, c])
     trunk_com = hip + body.trunk_com_height * up
     thigh, shank, foot = angles[1::3], angles[2::3], angles[3::3]
     knee = hip + body.thigh_length * _down(thigh)
@@ -150,7 +152,7 @@ class Kinematics(eqx.Module):
 def kinematics(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]) -> Kinematics:
     """All point kinematics at (q, qd), in closed form (see the module docstring)."""
     angles, omega = segment_angles(q), segment_angles(qd)
-    c, s = jnp.cos(angles), jnp.sin(angles)
+    c, s = nx.sincos(angles)
     h = body.trunk_com_height
     trunk_arm = jnp.stack([-s[0] * h, c[0] * h])
     w = leg_vectors(body).astype(q.dtype)

@@ -18,7 +18,7 @@ def pulse(intensity, smoothing: Smoothing, hard: bool, phase: Float[Array, "2"],
           width) -> Float[Array, "2 *pulses"]:
     """Eq. 16: eta 1[cos(2 pi (phase - centre)) - cos(pi width)]_+ per leg (and pulse)."""
     phase = phase if jnp.ndim(centre) == 0 else phase[:, None]
-    drive = jnp.cos(2 * jnp.pi * (phase - centre))
+    drive = nx.sincos(2 * jnp.pi * (phase - centre))[0]
     return intensity * nx.step(drive - jnp.cos(jnp.pi * width), smoothing.pulse, hard)
 
 

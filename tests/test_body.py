@@ -20,6 +20,25 @@ def test_angle_jacobian_matches_autodiff():
     np.testing.assert_allclose(jax.jacfwd(body.segment_angles)(q), body.ANGLE_JACOBIAN)
 
 
+@pytest.mark.parametrize("dtype", ["float32", "float64"])
+def test_sincos_is_within_two_ulp_of_libm_and_differentiates_to_itself(dtype):
+    """`_numerics.sincos`, the step's trig, against float64 libm over +-60 rad (30 s of a
+    pattern generator's phase), at quadrant edges and near 0; its derivative is (-sin, cos)."""
+    from sbbw_jax._numerics import sincos
+
+    x = np.concatenate([np.linspace(-60, 60, 200_001), np.pi / 4 * np.arange(-8, 9),
+                        [1e-30, -1e-7, 1e4]]).astype(dtype)
+    cos, sin = (np.asarray(v, np.float64) for v in sincos(jnp.asarray(x)))
+    exact = x.astype(np.float64)
+    ulp = np.finfo(dtype).eps
+    assert np.abs(cos - np.cos(exact)).max() <= 2 * ulp
+    assert np.abs(sin - np.sin(exact)).max() <= 2 * ulp
+    assert sin[-3] == np.float64(x[-3])  # sin x = x for tiny x, no underflow to 0
+    dcos, dsin = jax.vmap(jax.jacfwd(sincos))(jnp.asarray(x[:1000]))
+    np.testing.assert_array_equal(np.asarray(dcos), -np.asarray(sin[:1000], dtype))
+    np.testing.assert_array_equal(np.asarray(dsin), np.asarray(cos[:1000], dtype))
+
+
 SEGMENT_JACOBIAN = np.vstack([np.eye(2, 9), body.ANGLE_JACOBIAN])  # d u / d q
 
 
