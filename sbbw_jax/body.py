@@ -153,12 +153,14 @@ def kinematics(body: BodyParams, q: Float[Array, "9"], qd: Float[Array, "9"]) ->
     """All point kinematics at (q, qd), in closed form (see the module docstring)."""
     angles, omega = segment_angles(q), segment_angles(qd)
     c, s = nx.sincos(angles)
-    h = body.trunk_com_height
-    trunk_arm = jnp.stack([-s[0] * h, c[0] * h])
+    # Every arm is a rotation matrix times a fixed vector, as sums (`nx.einsum`): XLA then
+    # evaluates the sines and cosines once, not again in each kernel that reads an arm
+    # (docs/notes/performance.md, session 22).
+    rotation = jnp.stack([jnp.stack([c, -s], -1), jnp.stack([s, c], -1)], -2)  # (7, 2, 2)
+    up = jnp.stack([jnp.zeros_like(body.trunk_com_height), body.trunk_com_height])
+    trunk_arm = nx.einsum("ij,j->i", rotation[0], up.astype(q.dtype))
     w = leg_vectors(body).astype(q.dtype)
-    cl, sl = c[1:].reshape(2, 1, 3), s[1:].reshape(2, 1, 3)
-    leg_arms = jnp.stack([cl * w[..., 0] - sl * w[..., 1], sl * w[..., 0] + cl * w[..., 1]],
-                         axis=-1)
+    leg_arms = nx.einsum("lsij,psj->lpsi", rotation[1:].reshape(2, 3, 2, 2), w)
     leg_position = q[:2] + jnp.sum(leg_arms, axis=2)
     leg_velocity = qd[:2] + jnp.sum(_perp(leg_arms) * omega[1:].reshape(2, 1, 3, 1), axis=2)
 
