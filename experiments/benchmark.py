@@ -23,7 +23,8 @@ Measures, on this machine and in one run:
   for one scene and a batch: skipped with a note if `mujoco` / `mujoco-mjx` are not installed
   (`pip install -e ".[bench]"`);
 - the arithmetic ceiling: FLOPs per step from XLA's cost analysis against a measured matmul
-  GFLOP/s of this machine.
+  GFLOP/s of this machine (XLA's matmul runs on every core), and the share of it that the
+  largest batch (split over the devices, point 2's) and the single rollout (one core) reach.
 
 Every number is the median of `--repeats` timed calls after one warm-up call, with
 `block_until_ready`; the gradient and its forward are timed in alternation, so their ratio
@@ -455,11 +456,23 @@ def _table(results, args):
             ]
             flops, gf = f.get("flops_per_step"), f.get("matmul_gflops")
             ceiling = gf * 1e9 / flops if flops and gf else None
+            largest = args.batches[-1]
+            batch_rate = (sharded.get(f"batch{largest}_env_steps_per_s")
+                          or f.get(f"batch{largest}_env_steps_per_s"))
+
+            def share(rate):
+                return f"{rate / ceiling:.1%} of ceiling" if (rate and ceiling) else "-"
+
             rows += [
                 (f"[{dtype}] XLA FLOPs per step", flops, "FLOP", "", ""),
-                (f"[{dtype}] matmul 1024^2 (this machine)", gf, "GFLOP/s", "", ""),
-                (f"[{dtype}] arithmetic ceiling", ceiling, "steps/s",
-                 f"{sps / ceiling:.1%} of ceiling" if (sps and ceiling) else "-", ""),
+                (f"[{dtype}] matmul 1024^2 (this machine, every core)", gf, "GFLOP/s", "", ""),
+                (f"[{dtype}] arithmetic ceiling", ceiling, "steps/s", "", ""),
+                (f"[{dtype}] share of the ceiling: vmap batch {largest}"
+                 + (", split over devices" if sharded.get(f"batch{largest}_env_steps_per_s")
+                    else ""), batch_rate, "env-steps/s", share(batch_rate),
+                 ">= 10 %" if largest == 1024 else ""),
+                (f"[{dtype}] share of the ceiling: rollout (one core)", sps, "steps/s",
+                 share(sps), ""),
             ]
         if "error" in g:
             rows.append((f"[{dtype}] gradient worker failed", g["error"], "", "", ""))

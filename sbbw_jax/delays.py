@@ -61,12 +61,14 @@ def read_pushed(line: DelayLine, sample: Float[Array, " n_channels"],
     whole = jnp.floor(delay_steps)
     frac = delay_steps - whole
     lag = whole.astype(jnp.int32)
-    channels = np.arange(line.buffer.shape[1]) if channels is None else np.asarray(channels)
+    every = channels is None
+    channels = np.arange(line.buffer.shape[1]) if every else np.asarray(channels)
 
     # Static picks and one-element slices, not gathers: their transposes are pads and slice
     # updates, not scatter-adds, so reverse mode's loop is compiled as one function too
-    # (docs/notes/performance.md, session 14).
-    picked = jnp.stack([sample[int(c)] for c in channels])
+    # (docs/notes/performance.md, session 14). Every channel in order reads the sample itself:
+    # picked one by one, a batch would evaluate each channel in a kernel of its own (session 22).
+    picked = sample if every else jnp.stack([sample[int(c)] for c in channels])
 
     def tap(k):  # k steps before the pushed sample: k = 0 is the sample, else the old buffer
         rows = (line.head + 1 - k) % n_taps
