@@ -457,8 +457,8 @@ def _table(results, args):
             flops, gf = f.get("flops_per_step"), f.get("matmul_gflops")
             ceiling = gf * 1e9 / flops if flops and gf else None
             largest = args.batches[-1]
-            batch_rate = (sharded.get(f"batch{largest}_env_steps_per_s")
-                          or f.get(f"batch{largest}_env_steps_per_s"))
+            split_rate = sharded.get(f"batch{largest}_env_steps_per_s")
+            batch_rate = split_rate or f.get(f"batch{largest}_env_steps_per_s")
 
             def share(rate):
                 return f"{rate / ceiling:.1%} of ceiling" if (rate and ceiling) else "-"
@@ -468,8 +468,8 @@ def _table(results, args):
                 (f"[{dtype}] matmul 1024^2 (this machine, every core)", gf, "GFLOP/s", "", ""),
                 (f"[{dtype}] arithmetic ceiling", ceiling, "steps/s", "", ""),
                 (f"[{dtype}] share of the ceiling: vmap batch {largest}"
-                 + (", split over devices" if sharded.get(f"batch{largest}_env_steps_per_s")
-                    else ""), batch_rate, "env-steps/s", share(batch_rate),
+                 + (", split over devices" if split_rate else ""), batch_rate, "env-steps/s",
+                 share(batch_rate),
                  ">= 10 %" if largest == 1024 else ""),
                 (f"[{dtype}] share of the ceiling: rollout (one core)", sps, "steps/s",
                  share(sps), ""),
