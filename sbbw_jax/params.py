@@ -230,13 +230,18 @@ class StandingParams(eqx.Module):
 class InitialParams(eqx.Module):
     """Initial conditions (Appendix B, Sect. 4.2), converted to the anatomical convention.
 
-    Joint arrays are (2 legs, 3 joints: ankle, knee, hip).
+    Joint arrays are (2 legs, 3 joints: ankle, knee, hip). Appendix B's joint speeds are
+    +-(f_PG + 1) / 2: `walking_speeds` and `planted_hip_speed` are the start's speeds at f_PG
+    = `speeds_frequency`, and the walking start scales both by (f_PG + 1) / (speeds_frequency
+    + 1) at the set's `pattern.frequency` (for the planted hip speed, a choice: every speed of
+    the start follows the printed rule).
     """
 
     walking_angles: Float[Array, "2 3"]  # rad
-    walking_speeds: Float[Array, "2 3"]  # rad/s
+    walking_speeds: Float[Array, "2 3"]  # rad/s at f_PG = speeds_frequency
     standing_ankle: Scalar  # rad
-    planted_hip_speed: Scalar  # m/s, forward hip speed for speed_mode="planted"
+    planted_hip_speed: Scalar  # m/s, forward hip speed of speed_mode="planted" (as above)
+    speeds_frequency: Scalar  # Hz, f_PG at which walking_speeds and planted_hip_speed hold
 
 
 class FallParams(eqx.Module):
@@ -479,12 +484,14 @@ def _delays() -> DelayParams:
 def _initial() -> InitialParams:
     # Appendix B in the paper's convention: right (ankle 0.2, knee 0, hip -0.2), left (ankle 0,
     # knee -0.1, hip 0.4), knee flexion negative; speeds +-(f_PG + 1)/2. Knee signs flipped here.
-    s = (1.3 + 1.0) / 2
+    f_pg = 1.3  # the paper's nominal f_PG (Figs. 8-9)
+    s = (f_pg + 1.0) / 2
     return InitialParams(
         walking_angles=_a([[0.2, 0.0, -0.2], [0.0, 0.1, 0.4]]),
         walking_speeds=_a([[s, s, s], [-s, -s, -s]]),
         standing_ankle=_a(0.05),  # Sect. 4.2
         planted_hip_speed=_a(1.2),  # choice (about the paper's steady speed)
+        speeds_frequency=_a(f_pg),
     )
 
 

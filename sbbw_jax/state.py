@@ -76,7 +76,8 @@ def initial_state(params: ModelParams, kind: str = "walking") -> ModelState:
     **Arguments:**
     - `kind`: "walking", the paper's Appendix B start (right foot flat on the ground, left leg
       swinging forward, trunk vertical; joint speeds per `Config.speed_mode`, the hip velocity
-      chosen so the stance foot is at rest), or "standing", Sect. 4.2's stance (ankles
+      chosen so the stance foot is at rest; every speed scaled by (f_PG + 1) / 2 as printed,
+      see `InitialParams`), or "standing", Sect. 4.2's stance (ankles
       `standing_ankle`, knees and hips 0, both feet flat, at rest; enables the initiation pulse
       and the standing schedule, `sbbw_jax.standing`: the activation filters and cerebellar
       filters start at the schedule's values, the pattern generator at `standing.phase`).
@@ -95,8 +96,10 @@ def _initial_state(params: ModelParams, kind: str) -> ModelState:
         theta = ini.walking_angles
         pitch = theta[0, 0] - theta[0, 1] + theta[0, 2]  # right foot flat: 0 for Appendix B
         q = _place_on_ground(params, theta, pitch, stance=0)
-        qd = _base_velocity(params, q, ini.walking_speeds, 0, cfg.speed_mode == "planted",
-                            ini.planted_hip_speed)
+        # Appendix B: the speeds are +-(f_PG + 1) / 2 (exactly 1 at f_PG = speeds_frequency)
+        scale = (params.pattern.frequency + 1) / (ini.speeds_frequency + 1)
+        qd = _base_velocity(params, q, ini.walking_speeds * scale, 0,
+                            cfg.speed_mode == "planted", ini.planted_hip_speed * scale)
         initiation = 0.0
     else:  # "standing"
         theta = jnp.zeros((2, 3)).at[:, 0].set(ini.standing_ankle)

@@ -193,7 +193,7 @@ POSITIVE = ["body.mass", "body.inertia", "body.thigh_length", "body.shank_length
             "body.trunk_com_height", "body.trunk_length", "muscles.l_eq", "muscles.k_pass",
             "muscles.rho", "contact.k_y", "contact.k_x", "contact.heel_pad",
             "joint_limits.stiffness", "pattern.frequency", "fall.min_hip_height", "smoothing.eps",
-            "standing.lean_time", "standing.launch_time"]
+            "standing.lean_time", "standing.launch_time", "initial.speeds_frequency"]
 NON_NEGATIVE = ["body.gravity", "muscles.b_pass", "muscles.active_ratio", "muscles.alpha",
                 "muscles.beta", "muscles.gamma", "contact.b_y", "contact.b_x", "contact.mu_s",
                 "contact.mu_k", "contact.tactile_threshold", "joint_limits.damping",

@@ -32,7 +32,7 @@ PROBLEM = textwrap.dedent("""
     TRAINABLES = [
         fit.Trainable("initial.walking_speeds", lower=-5.0, upper=5.0,
                       mask=[[True, True, False], [True, True, True]]),
-        fit.Trainable("pattern.frequency", lower=0.5, upper=2.0),
+        fit.Trainable("pattern.intensity", lower=0.5, upper=2.0),
     ]
     WEIGHTS = {"speed": 1.0, "upright": 10.0, "staying_up": 0.1, "regularity": 1.0}
     problem = fit.make_problem(params, TRAINABLES, WEIGHTS)
@@ -178,7 +178,7 @@ def test_gradient_fit_moves_only_trained_values_and_lowers_the_cost(setup, unint
     paths = {(c["path"], tuple(c["index"])) for c in r.changes}
     assert ("initial.walking_speeds", (0, 0)) in paths
     assert ("initial.walking_speeds", (0, 2)) not in paths
-    assert not any(c["path"] == "pattern.frequency" for c in r.changes)  # no effect: no move
+    assert not any(c["path"] == "pattern.intensity" for c in r.changes)  # no effect: no move
     for c in r.changes:
         assert c["final"] == float(np.asarray(fit.resolve(r.best_params, c["path"]))[
             tuple(c["index"])])
