@@ -56,7 +56,7 @@ below, the second `--refine`s the first's best with `--seconds 30 --stage3 12 --
 initiation and the trunk regress (docs/notes/2026-12-12-calibration.md, session 4); its
 `--pitch-weight 50` refinement (the command above) was shipped in session 5.
 `--slow-weight W` (session 6, point 3) adds W x `slow_term`: the fraction of `VARIANT_SECONDS`
-the slow variant (f_PG 0.8, eta_PG 0.9, from the nominal's start) is down, in the same vmapped
+the slow variant (f_PG 0.8, eta_PG 0.9, from its own start) is down, in the same vmapped
 batch. Stage 7 (not kept; notebook) ran `--refine` stage 6 with `humanlike`, 20 s, seed 7,
 sigma 0.03 and W 10 (then the flag `--slow`); session 6's refinements of the shipped knobs with
 it (W 5 and 10) were not kept either (notebook).
@@ -263,17 +263,21 @@ def distance_and_up(traj):
     return jnp.take_along_axis(x, last[:, None], axis=1)[:, 0] - x[:, 0], jnp.mean(alive, axis=1)
 
 
-def _outcome(p, members):
-    """`distance_and_up` over `VARIANT_SECONDS` of each member (a variant of `p`) from `p`'s
-    start, one vmapped batch."""
-    state = sbbw_jax.initial_state(p)
-    traj = jax.vmap(lambda q: sbbw_jax.simulate(q, state, VARIANT_SECONDS))(members.params)
-    return distance_and_up(traj)
+def _outcome(members, state=None):
+    """`distance_and_up` over `VARIANT_SECONDS` of each member from `state`, or (None) each
+    from its own walking start, one vmapped batch."""
+    def run(q):
+        return sbbw_jax.simulate(q, sbbw_jax.initial_state(q) if state is None else state,
+                                 VARIANT_SECONDS)
+
+    return distance_and_up(jax.vmap(run)(members.params))
 
 
 def lesion_outcome(p):
-    """`_outcome` of the `LESIONED` variants of `p`, each (2,)."""
-    return _outcome(p, sweep.grid_members(p, [sweep.lesion_axis(LESIONED)]))
+    """`_outcome` of the `LESIONED` variants of `p` from `p`'s start (a lesion leaves the
+    start as it is), each (2,)."""
+    return _outcome(sweep.grid_members(p, [sweep.lesion_axis(LESIONED)]),
+                    sbbw_jax.initial_state(p))
 
 
 def lesion_survival(p):
@@ -282,10 +286,11 @@ def lesion_survival(p):
 
 
 def slow_outcome(p):
-    """`_outcome` of the `SLOW` (f_PG 0.8, eta_PG 0.9) variant of `p`: (distance [m], fraction
-    of `VARIANT_SECONDS` up), scalars."""
+    """`_outcome` of the `SLOW` (f_PG 0.8, eta_PG 0.9) variant of `p` from its own start
+    (Appendix B's speeds at f_PG 0.8): (distance [m], fraction of `VARIANT_SECONDS` up),
+    scalars."""
     axes = [sweep.param_axis(path, [value]) for path, value in SLOW.items()]
-    distance, up = _outcome(p, sweep.grid_members(p, axes))
+    distance, up = _outcome(sweep.grid_members(p, axes))
     return distance[0], up[0]
 
 

@@ -6,6 +6,7 @@ import pathlib
 import subprocess
 import sys
 import types
+import typing
 
 import jax
 import numpy as np
@@ -172,6 +173,33 @@ def test_slow_weight_adds_w_times_the_fraction_the_slow_variant_is_down(monkeypa
     assert plain == -3.0
     assert np.isclose(slow, -3.0 + 2.0 * 0.75)
     assert float(search_walk.slow_term(1.0)) == 0.0
+
+
+class _Trajectory(typing.NamedTuple):  # a stub rollout's outputs (a pytree)
+    status: jax.Array
+    com: jax.Array
+
+
+def test_slow_variant_starts_at_its_own_speeds_and_the_lesions_at_the_nominals(monkeypatch):
+    """As the assessment reads point 3: the slow variant from its own walking start (Appendix
+    B's speeds at f_PG 0.8, 0.783 x the nominal's); the lesioned variants share the nominal's
+    start (a lesion does not change it). The stub walks each rollout's COM at its start's
+    forward base speed for 3 samples, so the distance reads that speed."""
+    import sbbw_jax
+
+    def start_speed_walk(p, state, seconds):
+        x = jax.numpy.arange(4.0) * state.plant.qd[0]
+        return _Trajectory(status=jax.numpy.zeros(4, int), com=jax.numpy.stack([x, 0 * x], 1))
+
+    monkeypatch.setattr(search_walk.sbbw_jax, "simulate", start_speed_walk)
+    params = sbbw_jax.load_params("walk")
+    nominal = float(sbbw_jax.initial_state(params).plant.qd[0])
+    assert nominal > 1.0
+    slow, _ = search_walk.slow_outcome(params)
+    lesioned, _ = search_walk.lesion_outcome(params)
+    rule = (0.8 + 1) / (float(params.initial.speeds_frequency) + 1)
+    np.testing.assert_allclose(float(slow), 3 * rule * nominal, rtol=1e-5)
+    np.testing.assert_allclose(np.asarray(lesioned), 3 * nominal, rtol=1e-6)
 
 
 def test_slow_weight_option_reaches_the_search(monkeypatch, tmp_path):
