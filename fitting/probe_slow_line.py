@@ -1,8 +1,9 @@
 """The segment between two knob records: does the nominal gait walk, its slow variant, its lesions?
 
 Points u(a) = (1 - a) A + a B of `search_walk`'s unit cube for `--steps` values of a in [0, 1];
-each point's nominal rollout and its slow variant (f_PG 0.8, eta_PG 0.9, issue 3 point 3), both
-over `--seconds` from the point's own walking start, and its `search_walk.LESIONED` variants
+each point's nominal rollout and its slow variant (f_PG 0.8, eta_PG 0.9, issue 3 point 3), each
+over `--seconds` from its own walking start (the slow one's speeds at f_PG 0.8 since session 23,
+as `initial_state` reads Appendix B; the nominal's before), and its `search_walk.LESIONED` variants
 over `search_walk.VARIANT_SECONDS` (as `--lesion-weight` sees them), in one vmapped batch. Prints
 per point: the nominal's fall time, speed and max trunk pitch, the slow variant's fall time,
 speed and failure, each lesioned variant's fall time.
@@ -47,9 +48,8 @@ def main(argv=None):
     def both(u):
         p = search_walk.params_at(u)
         slow = search_walk.slow_params(p)
-        state = sbbw_jax.initial_state(p)
-        return (sbbw_jax.simulate(p, state, args.seconds),
-                sbbw_jax.simulate(slow, state, args.seconds), p, slow,
+        return (sbbw_jax.simulate(p, sbbw_jax.initial_state(p), args.seconds),
+                sbbw_jax.simulate(slow, sbbw_jax.initial_state(slow), args.seconds), p, slow,
                 search_walk.lesion_survival(p))
 
     nominal, slow, p, ps, lesion_up = jax.jit(jax.vmap(both))(points)
