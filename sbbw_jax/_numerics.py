@@ -139,22 +139,27 @@ def _sincos_jvp(primals, tangents):
     return (cos, sin), (-sin * dx, cos * dx)
 
 
-def gauss_jordan(a, b):
-    """x with a x = b for a (..., n, n), b (..., n, k): Gauss-Jordan elimination without
-    pivoting, unrolled (callers' matrices are diagonally dominant enough).
+def solve3(a, b):
+    """x with a x = b for a (..., 3, 3), b (..., 3, k): Cramer's rule, x = adj(a) b / det(a).
 
-    Written as n rank-one updates of the augmented matrix, it compiles to a few fused
-    elementwise kernels (no LAPACK call per step) and vectorizes over a vmapped batch.
+    The solution is a product and a sum, so XLA evaluates it once, in a kernel of its own. An
+    unrolled Gauss-Jordan elimination (until session 23) is a chain of elementwise updates that
+    XLA fuses into every kernel reading an element of its result, and evaluates again there: a
+    vmapped batch spent 12 % of its step on the leg solves fused into the hub's coupling, and
+    the step runs 1.1-1.2x faster with this solve (docs/notes/performance.md, session 23). No
+    pivoting: for the diagonally dominant blocks of `tree_matrix`.
     """
-    n = a.shape[-1]
-    aug = jnp.concatenate([a, b], axis=-1)
-    rows = jnp.arange(n)[:, None]
-    for k in range(n):
-        pivot = aug[..., k:k + 1, :] / aug[..., k:k + 1, k:k + 1]
-        # Row k becomes the pivot row, the others lose their multiple of it: one elementwise
-        # select, so each elimination is a single fused kernel.
-        aug = jnp.where(rows == k, pivot, aug - aug[..., :, k:k + 1] * pivot)
-    return aug[..., n:]
+    e = [[a[..., i, j] for j in range(3)] for i in range(3)]
+
+    def minor(i, j):  # the cofactor of a[i, j]
+        r, c = ((i + 1) % 3, (i + 2) % 3), ((j + 1) % 3, (j + 2) % 3)
+        return e[r[0]][c[0]] * e[r[1]][c[1]] - e[r[0]][c[1]] * e[r[1]][c[0]]
+
+    cof = [[minor(i, j) for j in range(3)] for i in range(3)]
+    det = e[0][0] * cof[0][0] + e[0][1] * cof[0][1] + e[0][2] * cof[0][2]
+    adjugate = jnp.stack([jnp.stack([cof[j][i] for j in range(3)], -1) for i in range(3)], -2)
+    inverse = adjugate / det[..., None, None]
+    return jnp.sum(inverse[..., :, :, None] * b[..., None, :, :], axis=-2)
 
 
 def einsum(subscripts: str, *operands):

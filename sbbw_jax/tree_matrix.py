@@ -6,7 +6,7 @@ own leg's segments only, so the mass matrix, the force Jacobians and the joint d
 ties a thigh to the trunk) never couple one leg with the other: each matrix is a 3 x 3 hub
 block (hip and trunk), a hub-leg and a leg-hub block per leg and a 3 x 3 block per leg.
 `TreeMatrix.solve` eliminates the legs first (a Schur complement onto the hub), which costs a
-few 3 x 3 eliminations instead of one 9 x 9.
+few 3 x 3 solves instead of one 9 x 9.
 """
 
 import equinox as eqx
@@ -65,14 +65,14 @@ class TreeMatrix(eqx.Module):
             transpose_solve=lambda _, r: self.transpose()._eliminate(r))
 
     def _eliminate(self, b: Float[Array, "9"]) -> Float[Array, "9"]:
-        """x with (this matrix) x = b, legs eliminated first, without pivoting (the blocks of
-        M - h d rhs/d u are diagonally dominant enough at h = dt, as the 9 x 9 was)."""
+        """x with (this matrix) x = b, legs eliminated first, each 3 x 3 block by Cramer's rule
+        (`nx.solve3`, no pivoting: the blocks of M - h d rhs/d u are diagonally dominant enough
+        at h = dt, as the 9 x 9 was)."""
         b_hub, b_leg = b[:3], b[3:].reshape(2, 3)
         # Per leg: leg^-1 [leg_hub | b_leg] (3 x 4).
-        reduced = nx.gauss_jordan(self.leg, jnp.concatenate([self.leg_hub, b_leg[..., None]],
-                                                            axis=-1))
+        reduced = nx.solve3(self.leg, jnp.concatenate([self.leg_hub, b_leg[..., None]], axis=-1))
         coupling = nx.einsum("lij,ljk->ik", self.hub_leg, reduced)  # (3, 4)
-        x_hub = nx.gauss_jordan(self.hub - coupling[:, :3], (b_hub - coupling[:, 3])[:, None])
+        x_hub = nx.solve3(self.hub - coupling[:, :3], (b_hub - coupling[:, 3])[:, None])
         x_hub = x_hub[:, 0]
         x_leg = reduced[..., 3] - nx.einsum("lij,j->li", reduced[..., :3], x_hub)
         return jnp.concatenate([x_hub, x_leg.reshape(-1)])
