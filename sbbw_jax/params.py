@@ -346,6 +346,7 @@ def neural_filter(params: ModelParams) -> ModelParams:
 HEIGHT = 1.8  # m, H_B (Table 1)
 MASS = 80.0  # kg, M_B (Table 1)
 PCA = np.array([17.0, 30.4, 30.0, 6.8, 9.1, 58.0, 12.5, 15.8, 30.0])  # cm^2, Table 2
+NOMINAL_F_PG = 1.3  # Hz, the paper's f_PG of Figs. 8-9 (Sect. 4.1)
 PASSIVE_ANKLE_STIFFNESS = 90.0  # N m/rad per ankle (Sect. 3.1.2, Fujita and Sato 1998)
 
 
@@ -403,7 +404,7 @@ def _pattern() -> PatternGeneratorParams:
     synergy[[0, 3, 4], 2] = (0.4, 0.64, 0.1)  # RET (u3): IP-2, BFS-1, TA-2 (lost; choice 0.1)
     synergy[[2, 4, 5], 3] = (0.8, 0.9, 0.4)  # THR (u4): VA, TA, SO as printed
     return PatternGeneratorParams(
-        frequency=_a(1.3),  # Sect. 4.1
+        frequency=_a(NOMINAL_F_PG),
         intensity=_a(1.2),
         phase=_a([0.38, 1.2, 0.705, 0.5275]),  # Table 3
         width=_a([0.16, 0.20, 0.23, 0.125]),  # Table 3 (h_i = cos(w_i pi))
@@ -484,14 +485,13 @@ def _delays() -> DelayParams:
 def _initial() -> InitialParams:
     # Appendix B in the paper's convention: right (ankle 0.2, knee 0, hip -0.2), left (ankle 0,
     # knee -0.1, hip 0.4), knee flexion negative; speeds +-(f_PG + 1)/2. Knee signs flipped here.
-    f_pg = 1.3  # the paper's nominal f_PG (Figs. 8-9)
-    s = (f_pg + 1.0) / 2
+    s = (NOMINAL_F_PG + 1.0) / 2
     return InitialParams(
         walking_angles=_a([[0.2, 0.0, -0.2], [0.0, 0.1, 0.4]]),
         walking_speeds=_a([[s, s, s], [-s, -s, -s]]),
         standing_ankle=_a(0.05),  # Sect. 4.2
         planted_hip_speed=_a(1.2),  # choice (about the paper's steady speed)
-        speeds_frequency=_a(f_pg),
+        speeds_frequency=_a(NOMINAL_F_PG),  # equal to the pattern's: the start is exact
     )
 
 

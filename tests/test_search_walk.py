@@ -16,6 +16,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import search_walk  # noqa: E402
 
+import sbbw_jax  # noqa: E402
+
 from sbbw_jax.constants import REG, SO  # noqa: E402
 
 RECORDS = ROOT / "fitting" / "records"
@@ -185,8 +187,6 @@ def test_slow_variant_starts_at_its_own_speeds_and_the_lesions_at_the_nominals(m
     B's speeds at f_PG 0.8, 0.783 x the nominal's); the lesioned variants share the nominal's
     start (a lesion does not change it). The stub walks each rollout's COM at its start's
     forward base speed for 3 samples, so the distance reads that speed."""
-    import sbbw_jax
-
     def start_speed_walk(p, state, seconds):
         x = jax.numpy.arange(4.0) * state.plant.qd[0]
         return _Trajectory(status=jax.numpy.zeros(4, int), com=jax.numpy.stack([x, 0 * x], 1))

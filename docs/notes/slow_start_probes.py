@@ -2,8 +2,8 @@
 
 `start SET`: 30 s walking starts of SET at f 0.8 / eta 0.9, the start's speeds scaled on top of
 Appendix B's rule (the default since session 23: every speed x (f_PG + 1) / (1.3 + 1)), by
-leg-joint speeds and planted hip speed separately; `1/rule` undoes the rule (the start as
-assessed before session 23).
+leg-joint speeds and planted hip speed separately; "the nominal's speeds" undoes the rule (the
+start as assessed before session 23).
 `standing SET`: 30 s standing starts (the initiation pulse launches the walk) at several f_PG,
 eta_PG, so that no nominal momentum is carried into the slow pattern.
 
