@@ -6,6 +6,8 @@ integrate the plant over dt (linearly-implicit Euler) -> fall and finiteness che
 and unjitted: the caller jits, vmaps or differentiates it.
 """
 
+import functools
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -110,6 +112,32 @@ def _extensions(params: ModelParams, state: ModelState, sensory):
     return trunk + swing
 
 
+# Reverse mode recomputes the contact and the plant's update from their inputs (the state and
+# the held commands: tens of numbers a step) instead of storing every intermediate of every
+# step: a 10 s gradient stored 1781 numbers a step before (238 MiB in float64) and ran 1.2-1.4x
+# slower (docs/notes/performance.md, session 24). A forward pass is unchanged.
+_recomputed = functools.partial(jax.checkpoint, policy=jax.checkpoint_policies.nothing_saveable)
+
+
+@_recomputed
+def _sense(params: ModelParams, q, qd, anchor):
+    """Kinematics, updated contact anchors and tactile signals at (q, qd). The dynamics
+    evaluate the same kinematics at the same state: XLA computes them once."""
+    cfg, sm = params.config, params.smoothing
+    kin = body_.kinematics(params.body, q, qd)
+    position, velocity = kin.position[7:], kin.velocity[7:]
+    anchors = contact.update_anchors(params.contact, sm, cfg.hard, anchor, position, velocity,
+                                     cfg.contact_mode_gradient)
+    grf = contact.ground_forces(params.contact, sm, cfg.hard, anchors, position, velocity)
+    return kin, anchors, contact.tactile(params.contact, sm, cfg.hard, grf)
+
+
+@_recomputed
+def _integrate(params: ModelParams, t, plant, held: HeldInputs):
+    """The plant over one step from t: (new plant, forces at its start)."""
+    return linearly_implicit_update(dynamics, t, t + params.config.dt, plant, (params, held))
+
+
 def _fallen(params: ModelParams, q):
     ground = contact.ground_height(params.contact, q[0])
     return (q[1] - ground < params.fall.min_hip_height) | (
@@ -127,19 +155,13 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
     non-finite) the state is frozen and `status` says why; time keeps advancing.
     """
     params = standing.at(params, state.t, state.initiation)
-    cfg, sm = params.config, params.smoothing
+    cfg = params.config
     drive = Drive() if drive is None else drive
     plant = state.plant
     q, qd = plant.q, plant.qd
 
     with jax.named_scope("sense"):
-        # The dynamics evaluate the same kinematics at the same state: XLA computes them once.
-        kin = body_.kinematics(params.body, q, qd)
-        position, velocity = kin.position[7:], kin.velocity[7:]
-        anchors = contact.update_anchors(params.contact, sm, cfg.hard, state.contact.anchor,
-                                         position, velocity, cfg.contact_mode_gradient)
-        grf = contact.ground_forces(params.contact, sm, cfg.hard, anchors, position, velocity)
-        tactile = contact.tactile(params.contact, sm, cfg.hard, grf)
+        kin, anchors, tactile = _sense(params, q, qd, state.contact.anchor)
 
     if cfg.neural:
         samples, u_alpha, y, (u_pg, u_cb) = _neural(params, state, q, tactile)
@@ -152,8 +174,7 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
     with jax.named_scope("integrate"):
         held = HeldInputs(command=u_alpha, estimate=y, contact=anchors,
                           push=jnp.asarray(drive.push_force, q.dtype))
-        new_plant, forces = linearly_implicit_update(dynamics, state.t, state.t + cfg.dt, plant,
-                                                     (params, held))
+        new_plant, forces = _integrate(params, state.t, plant, held)
 
     with jax.named_scope("outcome"):
         finite = jnp.all(jnp.isfinite(jnp.concatenate([x.ravel()

@@ -122,7 +122,12 @@ def test_gradient_matches_central_differences(gradient_case):
 def test_checkpointed_chunks_give_the_plain_scans_loss_and_gradient(gradient_case):
     """With `checkpoint_every` 600 the 2000-step rollout runs as three `jax.checkpoint` chunks
     and a 200-step remainder; the default (20000) runs it as one plain scan. The loss reads
-    every sample, so cotangents cross each chunk boundary."""
+    every sample, so cotangents cross each chunk boundary. The reverse passes recompute each
+    step's contact and plant update (`step._recomputed`) in code compiled apart from the
+    forward's and again inside each chunk's recomputation, so the two gradients agree to
+    roundoff amplified over the 2000 steps (2.7e-8 of the largest entry measured, 1.2e-9
+    before those recomputations), not bit for bit; a cotangent lost at a chunk boundary
+    would move the entries by a good fraction of the largest."""
     params, state, _ = gradient_case
     n = n_steps_for(params, SECONDS)
     assert params.config.checkpoint_every >= n > 600
@@ -136,7 +141,7 @@ def test_checkpointed_chunks_give_the_plain_scans_loss_and_gradient(gradient_cas
     scale = max(float(jnp.max(jnp.abs(g))) for g in leaves)
     assert scale > 0
     for g, g_c in zip(leaves, leaves_c, strict=True):
-        np.testing.assert_allclose(g_c, g, rtol=1e-9, atol=1e-12 * scale)
+        np.testing.assert_allclose(g_c, g, rtol=0, atol=1e-7 * scale)
 
 
 def test_gradient_through_a_fall_is_finite_and_reaches_every_selected_parameter(smooth_params):
