@@ -25,9 +25,9 @@ and `lesion_axis` (Fig. 19), `SENSITIVITY` and `sensitivity_axis` (Fig. 18, +-30
 This module does not import matplotlib (`plotting.sweep_map` draws a `SweepResult`).
 """
 
+import collections
 import csv
 import dataclasses
-import functools
 import hashlib
 import itertools
 import json
@@ -398,20 +398,54 @@ def summarize(member: Member, seconds: float, kind: str = "walking",
     )
 
 
-@eqx.filter_jit
-def _summarize_batch(members: Member, seconds: float, kind: str, window_s: float) -> Summary:
-    return jax.vmap(lambda m: summarize(m, seconds, kind, window_s))(members)
+def _split_fixed(members: Member) -> tuple[Member, Member]:
+    """(varying, fixed): the leaves that differ between members (leading batch axis kept) and
+    those equal in every member (one copy, no batch axis; NaN equals NaN)."""
+    def same(x):
+        x = np.asarray(x)
+        return bool(np.all((x == x[:1]) | (np.isnan(x) & np.isnan(x[:1]))
+                           if np.issubdtype(x.dtype, np.inexact) else x == x[:1]))
+
+    is_fixed = jtu.tree_map(same, members)
+    varying, fixed = eqx.partition(members, jtu.tree_map(operator.not_, is_fixed))
+    return varying, jtu.tree_map(lambda x: x[0], fixed)
 
 
-@functools.partial(jax.jit, static_argnums=(0, 2, 3, 4))
-def _summarize_sharded(mesh, members: Member, seconds: float, kind: str,
-                       window_s: float) -> Summary:
-    """`_summarize_batch` on each device's slice of the batch (`shard_map` over the mesh's
-    "batch" axis): each device runs its own members' loop, with no cross-device traffic in
-    it (the partitioner would otherwise exchange the delay lines' rows every step)."""
-    spec = jax.sharding.PartitionSpec("batch")
-    return jax.shard_map(lambda m: _summarize_batch(m, seconds, kind, window_s), mesh=mesh,
-                         in_specs=spec, out_specs=spec, check_vma=False)(members)
+_CHUNK_FUNCTIONS: collections.OrderedDict = collections.OrderedDict()  # the newest last
+_CHUNK_FUNCTIONS_KEPT = 8
+
+
+def _chunk_function(fixed: Member, seconds: float, kind: str, window_s: float, mesh):
+    """The compiled summary of one chunk of varying leaves, `fn(varying) -> Summary`. The
+    leaves every member shares (`fixed`) are compile-time constants, not a batch of copies:
+    XLA folds their values into the step (zero gains, one-hot routings), and a batch of 512
+    runs 1.2x faster than with every leaf batched (docs/notes/performance.md, session 24).
+    On a mesh each device runs its own slice of the chunk (`shard_map` over its "batch" axis),
+    with no cross-device traffic in the loop (the partitioner would otherwise exchange the
+    delay lines' rows every step). The last `_CHUNK_FUNCTIONS_KEPT` are kept, by the fixed
+    leaves' values and the settings, so that repeated sweeps of one set (a bisection) compile
+    once."""
+    digest = hashlib.sha256()
+    hash_arrays(digest, jtu.tree_leaves(fixed))
+    key = (digest.hexdigest(), jtu.tree_structure(fixed), seconds, kind, window_s, mesh)
+    if key in _CHUNK_FUNCTIONS:
+        _CHUNK_FUNCTIONS.move_to_end(key)
+        return _CHUNK_FUNCTIONS[key]
+
+    def batch(varying):
+        return jax.vmap(lambda v: summarize(eqx.combine(v, fixed), seconds, kind,
+                                            window_s))(varying)
+
+    if mesh is None:
+        function = jax.jit(batch)
+    else:
+        spec = jax.sharding.PartitionSpec("batch")
+        function = jax.jit(jax.shard_map(batch, mesh=mesh, in_specs=spec, out_specs=spec,
+                                         check_vma=False))
+    _CHUNK_FUNCTIONS[key] = function
+    while len(_CHUNK_FUNCTIONS) > _CHUNK_FUNCTIONS_KEPT:
+        _CHUNK_FUNCTIONS.popitem(last=False)
+    return function
 
 
 # ---------------------------------------------------------------------------------------
@@ -524,14 +558,15 @@ def run_sweep(params: ModelParams, axes: Sequence[Axis], seconds: float = 2.0, *
         mesh, jax.sharding.PartitionSpec("batch"))
     bar = _Progress(n_chunks, stream) if progress else None
     done, parts = _restore(manager, fingerprint, bar) if resume else (0, [])
+    varying, fixed = _split_fixed(members)
+    summarize_chunk = _chunk_function(fixed, float(seconds), kind, float(window_s), mesh)
     for c in range(done, n_chunks):
         lo, hi = c * size, min((c + 1) * size, total)
         pad = np.minimum(np.arange(lo, lo + size), hi - 1)
-        chunk = jtu.tree_map(lambda x, pad=pad: x[pad], members)
+        chunk = jtu.tree_map(lambda x, pad=pad: x[pad], varying)
         if sharding is not None:
             chunk = jax.device_put(chunk, sharding)
-        out = (_summarize_batch(chunk, float(seconds), kind, float(window_s)) if mesh is None
-               else _summarize_sharded(mesh, chunk, float(seconds), kind, float(window_s)))
+        out = summarize_chunk(chunk)
         parts.append({name: np.asarray(getattr(out, name))[:hi - lo]
                       for name in SUMMARY_FIELDS})
         if manager is not None:

@@ -211,7 +211,9 @@ def _same_sweep(a: sweep.SweepResult, b: sweep.SweepResult):
 def test_invalid_members_are_reported_invalid_and_leave_the_others_exact(uninterrupted,
                                                                           lesion_result):
     """A traced negative trunk mass: status invalid, NaN speed (None in the rows) and no
-    value reported as if measured; the valid members equal the plain lesion sweep's."""
+    value reported as if measured; the valid members equal the plain lesion sweep's up to
+    roundoff (the mass is a batched leaf here and a compile-time constant there,
+    `sweep._chunk_function`, so the two loops are compiled differently)."""
     result = uninterrupted
     assert result.settings["chunk_size"] == 2 and result.settings["members"] == 6
     invalid = [r for r in result.rows if r["body.mass[0]"].startswith("-")]
@@ -226,8 +228,12 @@ def test_invalid_members_are_reported_invalid_and_leave_the_others_exact(uninter
     assert all(r["distance_m"] is not None for r in valid)
     plain, _ = lesion_result
     for name in sweep.SUMMARY_FIELDS:
-        assert np.array_equal(result.summary[name][[0, 2]], plain.summary[name],
-                              equal_nan=True), name
+        ours, theirs = result.summary[name][[0, 2]], plain.summary[name]
+        if ours.dtype.kind == "f":
+            np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-14, equal_nan=True,
+                                       err_msg=name)
+        else:
+            assert np.array_equal(ours, theirs), name
 
 
 class _Interrupted(Exception):
@@ -342,12 +348,15 @@ SHARDED = textwrap.dedent("""
     axes = [sweep.lesion_axis(["none", "weak_trunk_loop", "weak_i2"])]
     kw = dict(window_s=0.05, chunk_size=3, progress=False)  # sharded: 4, one padded member
     plain = sweep.run_sweep(params, axes, 0.1, **kw)
-    compiled, seen = sweep._summarize_sharded, []
-    def spy(mesh, members, *args):  # records how each chunk's outputs are laid out
-        out = compiled(mesh, members, *args)
-        seen.append(len(out.distance_m.sharding.device_set))
-        return out
-    sweep._summarize_sharded = spy
+    make, seen = sweep._chunk_function, []
+    def spy(*args):  # records how each chunk's outputs are laid out
+        summarize_chunk = make(*args)
+        def run(chunk):
+            out = summarize_chunk(chunk)
+            seen.append(len(out.distance_m.sharding.device_set))
+            return out
+        return run
+    sweep._chunk_function = spy
     sharded = sweep.run_sweep(params, axes, 0.1, devices=2, **kw)
     print("DEVICES", seen[0],
           sharded.settings["devices"], plain.settings["devices"],
