@@ -114,8 +114,9 @@ def _extensions(params: ModelParams, state: ModelState, sensory):
 
 # Reverse mode recomputes the contact and the plant's update from their inputs (the state and
 # the held commands: tens of numbers a step) instead of storing every intermediate of every
-# step: a 10 s gradient stored 1781 numbers a step before (238 MiB in float64) and ran 1.2-1.4x
-# slower (docs/notes/performance.md, session 24). A forward pass is unchanged.
+# step: a 10 s gradient stored 1781 numbers a step before (238 MiB in float64) and ran 1.2x
+# (float32) to 1.4x (float64) slower (docs/notes/performance.md, session 24). A forward pass is
+# unchanged.
 _recomputed = functools.partial(jax.checkpoint, policy=jax.checkpoint_policies.nothing_saveable)
 
 
