@@ -400,13 +400,15 @@ def summarize(member: Member, seconds: float, kind: str = "walking",
 
 def _split_fixed(members: Member) -> tuple[Member, Member]:
     """(varying, fixed): the leaves that differ between members (leading batch axis kept) and
-    those equal in every member (one copy, no batch axis; NaN equals NaN)."""
+    those equal in every member (one copy, no batch axis; NaN equals NaN). The push size
+    always varies, so that a batch has a batched leaf (a grid of one member, or of equal
+    ones)."""
     def same(x):
         x = np.asarray(x)
         return bool(np.all((x == x[:1]) | (np.isnan(x) & np.isnan(x[:1]))
                            if np.issubdtype(x.dtype, np.inexact) else x == x[:1]))
 
-    is_fixed = jtu.tree_map(same, members)
+    is_fixed = eqx.tree_at(lambda m: m.push_newtons, jtu.tree_map(same, members), False)
     varying, fixed = eqx.partition(members, jtu.tree_map(operator.not_, is_fixed))
     return varying, jtu.tree_map(lambda x: x[0], fixed)
 

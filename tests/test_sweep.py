@@ -58,6 +58,27 @@ def test_grid_members_without_axes_is_the_base_alone(params):
     np.testing.assert_array_equal(members.params.cerebellum.gk, params.cerebellum.gk[None])
 
 
+def test_only_the_swept_leaves_are_batched_and_a_grid_of_one_runs(params, lesion_result):
+    """`_split_fixed` batches the swept leaves (and the push size, so that a batch always has
+    a batched leaf) and keeps one copy of the rest, which `_chunk_function` compiles in as
+    constants; a grid of one member then runs and equals the lesion grid's unlesioned member
+    up to roundoff (the two loops are compiled with different constants)."""
+    members = sweep.grid_members(params, [sweep.lesion_axis(LESIONED)])
+    varying, fixed = sweep._split_fixed(members)
+    assert varying.params.cerebellum.i2.shape == (2, 2) and varying.push_newtons.shape == (2,)
+    assert varying.params.body.mass is None and varying.params.cerebellum.gk is None
+    np.testing.assert_array_equal(fixed.params.body.mass, params.body.mass)
+    assert fixed.params.cerebellum.i2 is None
+    alone = sweep.run_sweep(params, [], SECONDS, window_s=WINDOW, progress=False)
+    grid, _ = lesion_result
+    for name in sweep.SUMMARY_FIELDS:
+        ours, theirs = alone.summary[name], grid.summary[name][:1]
+        if ours.dtype.kind == "f":
+            np.testing.assert_allclose(ours, theirs, rtol=1e-9, equal_nan=True, err_msg=name)
+        else:
+            assert np.array_equal(ours, theirs), name
+
+
 def test_lesions_and_sensitivity_match_the_paper(params):
     members = sweep.grid_members(params, [sweep.lesion_axis()])
     p = members.params
