@@ -400,15 +400,17 @@ def summarize(member: Member, seconds: float, kind: str = "walking",
 
 def _split_fixed(members: Member) -> tuple[Member, Member]:
     """(varying, fixed): the leaves that differ between members (leading batch axis kept) and
-    those equal in every member (one copy, no batch axis; NaN equals NaN). The push size
-    always varies, so that a batch has a batched leaf (a grid of one member, or of equal
-    ones)."""
+    those equal in every member (one copy, no batch axis; NaN equals NaN). Where no leaf
+    differs (a grid of one member, or of equal ones) the push size stays batched, so that
+    the batch has a batched leaf."""
     def same(x):
         x = np.asarray(x)
         return bool(np.all((x == x[:1]) | (np.isnan(x) & np.isnan(x[:1]))
                            if np.issubdtype(x.dtype, np.inexact) else x == x[:1]))
 
-    is_fixed = eqx.tree_at(lambda m: m.push_newtons, jtu.tree_map(same, members), False)
+    is_fixed = jtu.tree_map(same, members)
+    if all(jtu.tree_leaves(is_fixed)):
+        is_fixed = eqx.tree_at(lambda m: m.push_newtons, is_fixed, False)
     varying, fixed = eqx.partition(members, jtu.tree_map(operator.not_, is_fixed))
     return varying, jtu.tree_map(lambda x: x[0], fixed)
 

@@ -59,14 +59,15 @@ def test_grid_members_without_axes_is_the_base_alone(params):
 
 
 def test_only_the_swept_leaves_are_batched_and_a_grid_of_one_runs(params, lesion_result):
-    """`_split_fixed` batches the swept leaves (and the push size, so that a batch always has
-    a batched leaf) and keeps one copy of the rest, which `_chunk_function` compiles in as
-    constants; a grid of one member then runs and equals the lesion grid's unlesioned member
-    up to roundoff (the two loops are compiled with different constants)."""
+    """`_split_fixed` batches the swept leaves and keeps one copy of the rest, which
+    `_chunk_function` compiles in as constants; a grid of one member (whose push size stays
+    batched, so that the batch has a batched leaf) then runs and equals the lesion grid's
+    unlesioned member up to roundoff (the two loops are compiled with other constants)."""
     members = sweep.grid_members(params, [sweep.lesion_axis(LESIONED)])
     varying, fixed = sweep._split_fixed(members)
-    assert varying.params.cerebellum.i2.shape == (2, 2) and varying.push_newtons.shape == (2,)
+    assert varying.params.cerebellum.i2.shape == (2, 2) and varying.push_newtons is None
     assert varying.params.body.mass is None and varying.params.cerebellum.gk is None
+    assert sweep._split_fixed(sweep.grid_members(params, []))[0].push_newtons.shape == (1,)
     np.testing.assert_array_equal(fixed.params.body.mass, params.body.mass)
     assert fixed.params.cerebellum.i2 is None
     alone = sweep.run_sweep(params, [], SECONDS, window_s=WINDOW, progress=False)
