@@ -21,7 +21,9 @@ Measures, on this machine and in one run:
   clean);
 - MuJoCo (C) on `experiments/sbbw_biped.xml` at the same dt, one thread and two, and MJX on CPU
   for one scene and a batch: skipped with a note if `mujoco` / `mujoco-mjx` are not installed
-  (`pip install -e ".[bench]"`);
+  (`pip install -e ".[bench]"`); MuJoCo's two threads are also timed in turn with the largest
+  split batch, in that batch's worker, so point 2's ratio compares calls on the same machine
+  state;
 - the arithmetic ceiling: FLOPs per step from XLA's cost analysis against a measured matmul
   GFLOP/s of this machine (XLA's matmul runs on every core), and the share of it that the
   largest batch (split over the devices, point 2's) and the single rollout (one core) reach.
@@ -184,6 +186,17 @@ def worker_forward(args):
                    max(1, args.repeats if batch <= 128 else args.repeats // 2))
         result[f"batch{batch}_env_steps_per_s"] = batch * nb / t
         result[f"batch{batch}_compile_s"] = compile_s
+    if args.batches_only and len(devices) > 1 and not args.skip_mujoco and _have("mujoco"):
+        # Point 2's ratio with the two timed in turn, so that both see the same machine state
+        # (a split batch and MuJoCo's two threads measured minutes apart can meet different
+        # spells of a shared machine: docs/notes/performance.md, sessions 23-25).
+        model, n = _mujoco_model(args)
+        t_ours, t_mujoco = _timed_alternating(
+            (lambda: jax.block_until_ready(compiled(states)), _mujoco_two_threads(model, n)),
+            args.repeats)
+        result["alternated"] = {"batch": args.batches[-1],
+                                "env_steps_per_s": args.batches[-1] * nb / t_ours,
+                                "mujoco_env_steps_per_s_2threads": 2 * n / t_mujoco}
     if args.batches_only:
         return result
 
@@ -257,24 +270,20 @@ def worker_gradient(args):
     return result
 
 
-def worker_mujoco(args):
-    """MuJoCo (C): one thread (mj_step with nstep) and two threads (each its own MjData)."""
-    import threading
-
+def _mujoco_model(args):
+    """(MuJoCo model of `MJCF` at `args.dt`, steps in `args.seconds`)."""
     import mujoco
 
     model = mujoco.MjModel.from_xml_path(str(MJCF))
     model.opt.timestep = args.dt
-    n = int(round(args.seconds / args.dt))
-    data = mujoco.MjData(model)
+    return model, int(round(args.seconds / args.dt))
 
-    def single():
-        mujoco.mj_resetData(model, data)
-        mujoco.mj_step(model, data, nstep=n)
 
-    t = _timed(single, args.repeats)
-    result = {"version": mujoco.__version__, "steps": n, "steps_per_s_1thread": n / t,
-              "contacts_at_end": int(data.ncon), "hip_height_end": float(data.qpos[1])}
+def _mujoco_two_threads(model, n):
+    """A call that steps two MjData of `model` `n` steps each, one Python thread each."""
+    import threading
+
+    import mujoco
 
     datas = [mujoco.MjData(model) for _ in range(2)]
 
@@ -289,7 +298,24 @@ def worker_mujoco(args):
         for th in threads:
             th.join()
 
-    t = _timed(two, args.repeats)
+    return two
+
+
+def worker_mujoco(args):
+    """MuJoCo (C): one thread (mj_step with nstep) and two threads (each its own MjData)."""
+    import mujoco
+
+    model, n = _mujoco_model(args)
+    data = mujoco.MjData(model)
+
+    def single():
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_step(model, data, nstep=n)
+
+    t = _timed(single, args.repeats)
+    result = {"version": mujoco.__version__, "steps": n, "steps_per_s_1thread": n / t,
+              "contacts_at_end": int(data.ncon), "hip_height_end": float(data.qpos[1])}
+    t = _timed(_mujoco_two_threads(model, n), args.repeats)
     result["env_steps_per_s_2threads"] = 2 * n / t
     return result
 
@@ -345,7 +371,8 @@ def _spawn(kind, args, extra=(), env_extra=None):
     cmd = [sys.executable, __file__, "--worker", kind, "--seconds", str(args.seconds),
            "--batch-seconds", str(args.batch_seconds), "--repeats", str(args.repeats),
            "--batches", *map(str, args.batches), "--dt", str(args.dt),
-           "--mjx-seconds", str(args.mjx_seconds), "--mjx-batch", str(args.mjx_batch), *extra]
+           "--mjx-seconds", str(args.mjx_seconds), "--mjx-batch", str(args.mjx_batch),
+           *(["--skip-mujoco"] if args.skip_mujoco else []), *extra]
     env = dict(os.environ)
     env.pop("JAX_COMPILATION_CACHE_DIR", None)  # compiles are measured cold (the gradient
     # worker's warm-cache row uses a cache of its own)
@@ -447,6 +474,13 @@ def _table(results, args):
                                  f"{sharded.get('devices')} CPU devices", v2, "env-steps/s",
                                  ratio(v2, mj2) + " MuJoCo-C 2 thr",
                                  ">= 5x" if b == 1024 else ""))
+            alt = sharded.get("alternated")
+            if alt:
+                rows.append((f"[{dtype}] vmap batch {alt['batch']}, split, timed in turn with "
+                             f"MuJoCo-C 2 thr ({_fmt(alt['mujoco_env_steps_per_s_2threads'])} "
+                             f"env-steps/s)", alt["env_steps_per_s"], "env-steps/s",
+                             ratio(alt["env_steps_per_s"], alt["mujoco_env_steps_per_s_2threads"])
+                             + " MuJoCo-C 2 thr", ">= 5x" if alt["batch"] == 1024 else ""))
             rows += [
                 (f"[{dtype}] compile: rollout", f.get("compile_rollout_s"), "s", "", "< 15 s"),
                 (f"[{dtype}] compile: rollout + trajectory", f.get("compile_trajectory_s"),
