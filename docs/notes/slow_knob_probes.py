@@ -48,9 +48,9 @@ def outcomes(u, seconds: float):
     slow = search_walk.slow_params(p)
 
     def up_and_speed(q):
-        alive = sbbw_jax.simulate(q, sbbw_jax.initial_state(q), seconds)
-        up = alive.status == 0
-        speed = jnp.sum(up * alive.com_velocity[:, 0]) / jnp.maximum(jnp.sum(up), 1)
+        trajectory = sbbw_jax.simulate(q, sbbw_jax.initial_state(q), seconds)
+        up = trajectory.status == 0
+        speed = jnp.sum(up * trajectory.com_velocity[:, 0]) / jnp.maximum(jnp.sum(up), 1)
         return jnp.mean(up) * seconds, speed
 
     return (*up_and_speed(p), *up_and_speed(slow),
