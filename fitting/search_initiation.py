@@ -3,8 +3,9 @@
 From `initial_state(p, "standing")` the set stands on its schedule (`sbbw_jax.standing`)
 until the trigger at `ONSET_S`; then the walking values apply, the pattern generator starts
 and the extra IP pulse fires (`pattern.initiation_amplitude`, `initiation_duration`,
-`initiation_leg` and `standing.phase`, where the pattern generator starts: the searched knobs;
-the walking values stay as they are), and the launch (`sbbw_jax.standing.launch`: a forward
+`initiation_leg` and `standing.phase[0]`, where the right leg's pattern generator starts, the
+left's half a cycle behind as the paper enforces (IA-3): the searched knobs; the walking values
+stay as they are), and the launch (`sbbw_jax.standing.launch`: a forward
 lean of the standing COM reference before the trigger, a decaying trunk lean and eta_PG boost
 after it; fields of `params.standing`). Cost:
 `fit_walk.gait` (survival, step-backed distance and the P3-P6 gait targets over the second
@@ -43,9 +44,9 @@ STEADY_WEIGHT = 100.0
 GENERATIONS = 60
 KNOBS = (("initiation_amplitude", 0.0, 3.0), ("initiation_duration", 0.05, 0.6),
          ("initiation_leg_right", 0.0, 1.0), ("initiation_leg_left", 0.0, 1.0),
-         ("standing_phase_right", 0.0, 1.0), ("standing_phase_left", 0.0, 1.0))
+         ("standing_phase", 0.0, 1.0))
 N_PULSE = 4  # the first knobs: the pulse itself
-N_PHASED = len(KNOBS)  # stage B: the pulse and the phases
+N_PHASED = len(KNOBS)  # stage B: the pulse and the phase
 # The launch (`sbbw_jax.standing.launch`, fields of `params.standing`): stages C and D. The
 # sizes are forward only, from 0 (no launch, exactly, at the cube's lower face).
 LAUNCH_KNOBS = (("lean", 0.0, 0.2), ("lean_time", 0.05, 1.0), ("launch_pitch", 0.0, 0.2),
@@ -70,13 +71,14 @@ def with_pulse(base, u):
         lambda p: (p.pattern.initiation_onset, p.pattern.initiation_amplitude,
                    p.pattern.initiation_duration, p.pattern.initiation_leg, p.standing.phase,
                    *(getattr(p.standing, name) for name in launch)),
-        base, (jnp.asarray(ONSET_S), v[0], v[1], v[2:4], v[4:6], *v[N_PHASED:]))
+        base, (jnp.asarray(ONSET_S), v[0], v[1], v[2:4], jnp.stack([v[4], v[4] - 0.5]),
+               *v[N_PHASED:]))
 
 
 def start_point(base) -> np.ndarray:
     pattern = base.pattern
     values = [float(pattern.initiation_amplitude), float(pattern.initiation_duration),
-              *np.asarray(pattern.initiation_leg), *np.asarray(base.standing.phase) % 1.0,
+              *np.asarray(pattern.initiation_leg), float(base.standing.phase[0]) % 1.0,
               *(float(getattr(base.standing, name)) for name, _, _ in LAUNCH_KNOBS)]
     return (np.asarray(values) - LOWER) / (UPPER - LOWER)
 
@@ -105,8 +107,11 @@ def evaluator(base):
 
 def padded(base, u) -> np.ndarray:
     """Knobs `u`, a record of the first len(u) `KNOBS` (older records hold fewer), completed
-    with the set's own values (`start_point`)."""
+    with the set's own values (`start_point`). Records from before session 26 (6 or 11 knobs)
+    also held the left leg's phase, which now follows the right's (IA-3): it is dropped."""
     u = np.asarray(u, dtype=float)
+    if u.size in (N_PHASED + 1, len(KNOBS) + 1):
+        u = np.delete(u, N_PHASED)
     return np.concatenate([u, start_point(base)[u.size:]])
 
 

@@ -157,7 +157,7 @@ class PatternGeneratorParams(eqx.Module):
     synergy: Float[Array, "9 4"]  # W_PG, muscles x pulses
     command_gain: Scalar
     muscle_gain: Float[Array, "9"]
-    phase0: Float[Array, "2"]  # cycles, each leg's phase at t = 0
+    phase0: Float[Array, "2"]  # cycles, each leg's phase at t = 0, half a cycle apart (IA-3)
     initiation_amplitude: Scalar  # extra pulse to IP (standing start, Sect. 4.2)
     initiation_onset: Scalar  # s
     initiation_duration: Scalar  # s
@@ -218,7 +218,7 @@ class StandingParams(eqx.Module):
     gk: Float[Array, "2"]  # (COM, trunk) channel gains, as `cerebellum.gk`
     f2: Float[Array, "2"]  # s, as `cerebellum.f2`
     reference: Float[Array, "2"]  # (x_com_ref [m], trunk pitch [rad]), as `cerebellum.reference`
-    phase: Float[Array, "2"]  # cycles, each leg's pattern-generator phase until the trigger
+    phase: Float[Array, "2"]  # cycles, each leg's PG phase until the trigger, half a cycle apart
     # The launch (`sbbw_jax.standing.launch`; all sizes 0: none).
     lean: Scalar  # m, forward offset of the standing x_com_ref reached at the trigger
     lean_time: Scalar  # s, > 0: the lean ramps in linearly over this time before the trigger

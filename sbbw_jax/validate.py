@@ -189,6 +189,19 @@ def _delay_rule(name):
                           f"buffer's length; raise config.max_delay for longer delays)")
 
 
+PHASE_GAP_TOLERANCE = 1e-6  # cycles: float32 phases written to a file and read back
+
+
+def _legs_half_a_cycle_apart(name):
+    """The two legs' pulse generators run 180 degrees apart: the paper enforces it (Sects.
+    3.2.1 and 3.3, assumption IA-3), and a gap off by 0.01 cycle already slows the shipped
+    walk from 1.23 to 1.15 m/s (docs/notes/2026-12-12-calibration.md, session 26)."""
+    return Rule(name, lambda v, p: abs((v[0] - v[1]) % 1.0 - 0.5) <= PHASE_GAP_TOLERANCE,
+                lambda p: f"half a cycle apart: {name}[0] - {name}[1] = 0.5 (mod 1) within "
+                          f"{PHASE_GAP_TOLERANCE:g} cycles (the paper runs the legs' pulse "
+                          f"generators 180 degrees apart, assumption IA-3)")
+
+
 POSITIVE = ["body.mass", "body.inertia", "body.thigh_length", "body.shank_length",
             "body.trunk_com_height", "body.trunk_length", "muscles.l_eq", "muscles.k_pass",
             "muscles.rho", "contact.k_y", "contact.k_x", "contact.heel_pad",
@@ -218,6 +231,8 @@ RULES: list[Rule] = [
          lambda p: "strictly increasing (knots of the ground profile, matching "
                    "contact.ground_y in shape)"),
     _open("pattern.width", 0.0, 1.0),
+    _legs_half_a_cycle_apart("pattern.phase0"),
+    _legs_half_a_cycle_apart("standing.phase"),
     _open("extensions.swing_width", 0.0, 1.0),
     Rule("reflex.threshold", _within_limits,
          lambda p: f"within the joint range [joint_limits.lower, joint_limits.upper]: "

@@ -148,6 +148,12 @@ BAD = [
      r"standing\.launch_pitch must be \|launch_pitch\| < fall\.max_trunk_pitch"),
     ("launch intensity of -1", _simulate_params(at("standing.launch_intensity", -1.0)),
      r"standing\.launch_intensity must be > -1"),
+    ("legs' pattern generators not half a cycle apart",
+     _simulate_params(at("pattern.phase0", [0.5, 0.03])),
+     r"pattern\.phase0 must be half a cycle apart: .*\(the paper runs the legs' pulse "
+     r"generators 180 degrees apart, assumption IA-3\)"),
+    ("standing start's legs in phase", _simulate_params(at("standing.phase", [0.56, 0.56])),
+     r"standing\.phase must be half a cycle apart"),
     ("zero smoothing eps", _simulate_params(at("smoothing.eps", 0.0)),
      r"smoothing\.eps must be > 0"),
     ("COM ratio above 1", _simulate_params(at("body.shank_com_ratio", 1.5)),
@@ -282,6 +288,11 @@ def test_traced_bad_members_are_flagged_per_member(params):
                         batch.muscles.k_pass.at[4, 0].set(jnp.nan))
     np.testing.assert_array_equal(jax.vmap(validate.params_valid)(batch),
                                   [True, False, True, False, False])
+    # both legs shifted by the same amount keep the half-cycle gap; one leg alone does not
+    shifted = eqx.tree_at(lambda p: p.pattern.phase0, batch,
+                          batch.pattern.phase0.at[0].add(0.3).at[2, 1].add(0.01))
+    np.testing.assert_array_equal(jax.vmap(validate.violations)(shifted)["pattern.phase0"],
+                                  [True, True, False, True, True])
     flags = jax.vmap(validate.violations)(batch)
     assert not flags["body.mass"][1] and not flags["pattern.width"][3]
     assert not flags["finite"][4] and flags["finite"][:4].all()

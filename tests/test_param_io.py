@@ -21,8 +21,12 @@ def assert_identical(a, b):
 
 
 def awkward(params):
-    """Every leaf changed to values whose short decimal forms do not round-trip."""
-    return jtu.tree_map(lambda x: x * (1 + 1 / 3) + jnp.asarray(1e-7, x.dtype) * jnp.pi, params)
+    """Every leaf changed to values whose short decimal forms do not round-trip (the legs'
+    phases kept half a cycle apart, as validation asks: IA-3)."""
+    p = jtu.tree_map(lambda x: x * (1 + 1 / 3) + jnp.asarray(1e-7, x.dtype) * jnp.pi, params)
+    return eqx.tree_at(lambda q: (q.pattern.phase0, q.standing.phase), p,
+                       (p.pattern.phase0[0] + jnp.asarray([0.0, -0.5]),
+                        p.standing.phase[0] + jnp.asarray([0.0, -0.5])))
 
 
 def test_round_trip_is_bit_exact(tmp_path):

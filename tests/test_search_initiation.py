@@ -1,10 +1,12 @@
 """fitting/search_initiation.py: the launch knobs appended after the pulse's keep a set
-without a launch exactly without one, and old (shorter) records still export."""
+without a launch exactly without one, old (shorter) records still export, and the legs'
+pattern generators start half a cycle apart (IA-3) whatever the record."""
 
 import pathlib
 import sys
 
 import numpy as np
+import pytest
 
 import sbbw_jax
 
@@ -32,7 +34,7 @@ def test_launch_knobs_set_the_launch_fields():
         np.testing.assert_allclose(getattr(p.standing, name), 0.5 * (lo + hi), rtol=1e-6)
 
 
-def test_a_six_knob_record_is_padded_with_the_sets_values(tmp_path):
+def test_a_pulse_and_phase_record_is_padded_with_the_sets_values(tmp_path):
     base = sbbw_jax.load_params("walk")
     old = np.full(si.N_PHASED, 0.3)
     u = si.padded(base, old)
@@ -61,3 +63,16 @@ def test_launch_stages_seed_only_a_set_without_a_launch(tmp_path):
     given = np.full(len(si.KNOBS), 0.4)  # an explicit start is kept, launch included
     np.testing.assert_array_equal(
         si.search_launch(base, tmp_path, 1 / si.GENERATIONS, start=given, evaluate=_flat), given)
+
+
+@pytest.mark.parametrize("n_old", [si.N_PHASED + 1, len(si.KNOBS) + 1])
+def test_a_record_with_each_legs_phase_drops_the_left_one(n_old):
+    """Records from before session 26 searched each leg's phase (knobs 4 and 5): the right
+    leg's is kept, the left starts half a cycle behind it, and the knobs after move up."""
+    base = sbbw_jax.load_params("walk")
+    old = np.linspace(0.1, 0.9, n_old)
+    u = si.padded(base, old)
+    np.testing.assert_array_equal(u[:si.N_PHASED], old[:si.N_PHASED])
+    np.testing.assert_array_equal(u[si.N_PHASED:n_old - 1], old[si.N_PHASED + 1:])
+    phase = np.asarray(si.with_pulse(base, u).standing.phase)
+    np.testing.assert_allclose(phase, [old[4], old[4] - 0.5], rtol=1e-6)
