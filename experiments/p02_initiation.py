@@ -48,9 +48,11 @@ def main(argv=None):
             f"{np.log(0.1) / np.log(ratio):.1f} cycles. That rate is the walking controller's "
             f"approach from far below the steady speed, not the pulse's: searches of the pulse "
             f"and of a launch that pre-loads momentum changed the third cycle's speed but not "
-            f"the rate (docs/notes/2026-12-12-calibration.md, sessions 3-4); nor is it the "
-            f"orbit's local contraction, as the stride map has no real multiplier near it "
-            f"(docs/notes/2026-12-12-floquet.md, session 8).")
+            f"the rate (docs/notes/2026-12-12-calibration.md, sessions 3-4), and graded by this "
+            f"criterion itself the nearest launch still spreads 11.6 % from the third cycle, "
+            f"and only by leaning the trunk 19 deg (26 % held to about 10 deg; session 26); nor "
+            f"is it the orbit's local contraction, as the stride map has no real multiplier "
+            f"near it (docs/notes/2026-12-12-floquet.md, session 8).")
     if m["fell"] and len(durations) < 4:
         verdict = f"not reproduced: {analysis.fell_text(m)} after {len(durations)} cycle(s)"
     elif steady:
