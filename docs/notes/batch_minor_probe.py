@@ -22,16 +22,14 @@ Usage: python docs/notes/batch_minor_probe.py [BATCH] [VARIANT,...] [ROUNDS]
 import sys
 import time
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
-import numpy as np
 from jax.experimental.layout import Layout, with_layout_constraint
 
 import sbbw_jax
-from sbbw_jax.simulate import drive_sequence, n_steps_for
 from sbbw_jax.step import step
+from controller_share_probe import perturbed_starts, print_rates, time_alternately  # beside this
 
 
 def batch_minor(x, batch: int, max_numbers: int | None):
@@ -68,12 +66,7 @@ def main(argv=None):
     variants = argv[1].split(",") if len(argv) > 1 else ["layout_small"]
     rounds = int(argv[2]) if len(argv) > 2 else 4
     params = sbbw_jax.paper_params()
-    state = sbbw_jax.initial_state(params)
-    n = n_steps_for(params, 1.0)
-    drive = drive_sequence(None, n, state.t.dtype)
-    noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, 9))
-    states = jax.vmap(lambda e: eqx.tree_at(lambda s: s.plant.qd, state,
-                                            state.plant.qd + e))(noise)
+    states, drive, n = perturbed_starts(params, batch)
     runs, reference = {}, None
     for v in ["lead"] + [v for v in variants if v != "lead"]:
         fn, to_input, from_output = variant_rollout(v, params, drive, batch)
@@ -89,17 +82,8 @@ def main(argv=None):
         print(f"{v:13s} compile {time.perf_counter() - start:5.1f} s, transposes "
               f"{hlo.count('transpose(')}, copies {hlo.count(' copy(')}, max |final - lead| "
               f"{diffs[worst]:.3g} ({worst})", flush=True)
-        runs[v] = (compiled, arg)
-    rates = {v: [] for v in runs}
-    for _ in range(rounds):
-        for v, (compiled, arg) in runs.items():
-            jax.block_until_ready(compiled(arg))
-            start = time.perf_counter()
-            jax.block_until_ready(compiled(arg))
-            rates[v].append(batch * n / (time.perf_counter() - start) / 1e3)
-    for v, r in rates.items():
-        print(f"{v:13s} best {max(r):4.0f}k, median {np.median(r):4.0f}k env-steps/s "
-              f"({' '.join(f'{x:.0f}' for x in r)})")
+        runs[v] = (compiled, arg, n)
+    print_rates(time_alternately(runs, batch, rounds))
 
 
 if __name__ == "__main__":

@@ -79,14 +79,20 @@ def compiled_batch(variant: str, batch: int):
     params = sbbw_jax.paper_params()
     if variant == "plant":
         params = sbbw_jax.with_config(params, neural=False)
+    states, drive, n = perturbed_starts(params, batch)
+    fn = jax.jit(jax.vmap(lambda s: rollout(params, s, drive, n)[0])).lower(states).compile()
+    return fn, states, n
+
+
+def perturbed_starts(params, batch: int, seconds: float = 1.0):
+    """(batch of walking starts with joint speeds perturbed by 0.05 rad/s noise, as the
+    benchmark's batches; the drive of `seconds`; its steps)."""
     state = sbbw_jax.initial_state(params)
-    n = n_steps_for(params, 1.0)
-    drive = drive_sequence(None, n, state.t.dtype)
+    n = n_steps_for(params, seconds)
     noise = 0.05 * jax.random.normal(jax.random.PRNGKey(0), (batch, 9))
     states = jax.vmap(lambda e: eqx.tree_at(lambda s: s.plant.qd, state,
                                             state.plant.qd + e))(noise)
-    fn = jax.jit(jax.vmap(lambda s: rollout(params, s, drive, n)[0])).lower(states).compile()
-    return fn, states, n
+    return states, drive_sequence(None, n, state.t.dtype), n
 
 
 def main(argv=None):
@@ -94,16 +100,27 @@ def main(argv=None):
     batch = int(argv[0]) if argv else 512
     variants = argv[1].split(",") if len(argv) > 1 else ["full", "plant", "no_reads"]
     rounds = int(argv[2]) if len(argv) > 2 else 6
-    runs = {v: compiled_batch(v, batch) for v in variants}
-    rates = {v: [] for v in variants}
+    print_rates(time_alternately({v: compiled_batch(v, batch) for v in variants}, batch,
+                                 rounds))
+
+
+def time_alternately(runs: dict, batch: int, rounds: int) -> dict:
+    """Name -> env-steps/s [thousands] of each round: `runs` maps a name to (compiled
+    function, its argument, steps a call), each called once to warm and once timed a round,
+    in turn."""
+    rates = {v: [] for v in runs}
     for _ in range(rounds):
-        for v, (fn, states, n) in runs.items():
-            jax.block_until_ready(fn(states))
+        for v, (fn, arg, n) in runs.items():
+            jax.block_until_ready(fn(arg))
             start = time.perf_counter()
-            jax.block_until_ready(fn(states))
+            jax.block_until_ready(fn(arg))
             rates[v].append(batch * n / (time.perf_counter() - start) / 1e3)
+    return rates
+
+
+def print_rates(rates: dict) -> None:
     for v, r in rates.items():
-        print(f"{v:12s} best {max(r):4.0f}k, median {np.median(r):4.0f}k env-steps/s "
+        print(f"{v:13s} best {max(r):4.0f}k, median {np.median(r):4.0f}k env-steps/s "
               f"({' '.join(f'{x:.0f}' for x in r)})")
 
 
