@@ -17,25 +17,14 @@ def main(argv=None):
     tr, m = analysis.walk(run.params, run.seconds, kind="standing")
     plotting.stick_figure(tr, run.params, run.figure_path("initiation_stick.png"), every_s=0.1)
     plotting.joint_angles(tr, m, run.figure_path("initiation_joint_angles.png"))
-    # cycle durations and per-cycle speeds of every complete cycle, between right landings
-    # (`metrics.foot_landings`, as the steady-walk metrics count them)
     n = analysis.valid_length(tr)
-    strikes = foot_landings(ground_contact(tr["tactile"][:n], run.params.config.dt),
-                            run.params)[0]
-    t = tr["t"]
-    durations = np.diff(t[strikes]).tolist()
-    speeds = [(tr["com"][b, 0] - tr["com"][a, 0]) / (t[b] - t[a])
-              for a, b in zip(strikes[:-1], strikes[1:], strict=True)]
-    period = 1.0 / float(run.params.pattern.frequency)
-    lo, hi = analysis.CYCLE_RANGE
-    implausible = [d for d in durations if not lo * period <= d <= hi * period]
+    durations, speeds = (x.tolist() for x in cycles(tr["tactile"][:n], tr["com"][:, 0],
+                                                     tr["t"], run.params))
+    implausible = implausible_durations(durations, run.params)
     if implausible:  # foot bounces while falling are not gait cycles
         durations, speeds = [], []
-    steady = None
-    if len(durations) >= 4:
-        late_d, late_v = np.asarray(durations[2:]), np.asarray(speeds[2:])
-        steady = bool(np.ptp(late_d) < 0.05 * late_d.mean()
-                      and np.ptp(late_v) < 0.1 * max(abs(late_v.mean()), 1e-6))
+    late = spreads(durations, speeds)
+    steady = None if late is None else bool(late[0] < BOUNDS[0] and late[1] < BOUNDS[1])
     notes = [f"The set stands on its standing schedule until the trigger at "
              f"{float(run.params.pattern.initiation_onset):g} s (`sbbw_jax.standing`), then "
              f"walks on its walking values with the IP pulse."]
@@ -78,6 +67,34 @@ def main(argv=None):
         "speed_increment_ratio": ratio,
         "notes": notes,
     })
+
+
+BOUNDS = (0.05, 0.1)  # P2's "steady": cycle durations and speeds within these of their mean
+
+
+def cycles(tactile, com_x, t, params):
+    """Durations [s] and mean forward speeds [m/s] of every complete cycle between right
+    landings (`metrics.foot_landings`, as the steady-walk metrics count them), from a
+    trajectory's `tactile`, COM x and `t` (time first)."""
+    strikes = foot_landings(ground_contact(tactile, params.config.dt), params)[0]
+    durations = np.diff(t[strikes])
+    return durations, np.diff(com_x[strikes]) / durations
+
+
+def implausible_durations(durations, params) -> list:
+    """The cycle durations outside `analysis.CYCLE_RANGE` pattern-generator periods."""
+    period = 1.0 / float(params.pattern.frequency)
+    lo, hi = analysis.CYCLE_RANGE
+    return [float(d) for d in durations if not lo * period <= d <= hi * period]
+
+
+def spreads(durations, speeds) -> tuple[float, float] | None:
+    """(range / mean of the cycle durations, range / |mean| of the speeds) from the third
+    cycle on, or None with fewer than 4 cycles: steady where they are below `BOUNDS`."""
+    if len(durations) < 4:
+        return None
+    d, v = np.asarray(durations[2:]), np.asarray(speeds[2:])
+    return float(np.ptp(d) / d.mean()), float(np.ptp(v) / max(abs(v.mean()), 1e-6))
 
 
 def speed_gap_ratio(speeds) -> float | None:

@@ -147,16 +147,22 @@ def search(base, out: pathlib.Path, scale: float = 1.0):
                          diagnostic="up_fraction")
 
 
+def launch_start(base) -> np.ndarray:
+    """The set's own knobs (`start_point`), the launch seeded at `LAUNCH_SEED` if the set has
+    none (all its sizes 0)."""
+    start, launch = start_point(base), slice(N_PHASED, None)
+    if not np.any([float(getattr(base.standing, name)) for name in SIZES]):
+        seed = np.asarray([LAUNCH_SEED[name] for name, _, _ in LAUNCH_KNOBS])
+        start[launch] = (seed - LOWER[launch]) / (UPPER[launch] - LOWER[launch])
+    return start
+
+
 def search_launch(base, out: pathlib.Path, scale: float = 1.0, start=None, evaluate=None):
     """Stage C: all knobs, the launch's included (sigma 0.1, seed 3), from unit-cube point
     `start` (default: the set's own knobs, with `LAUNCH_SEED` for a set without a launch);
     stage D: the same from C's best (sigma 0.08, seed 4). `scale` x `GENERATIONS` each."""
     evaluate = evaluator(base) if evaluate is None else evaluate
-    if start is None:
-        start, launch = start_point(base), slice(N_PHASED, None)
-        if not np.any([float(getattr(base.standing, name)) for name in SIZES]):
-            seed = np.asarray([LAUNCH_SEED[name] for name, _, _ in LAUNCH_KNOBS])
-            start[launch] = (seed - LOWER[launch]) / (UPPER[launch] - LOWER[launch])
+    start = launch_start(base) if start is None else start
     n = max(1, round(scale * GENERATIONS))
     launched = cma_stage.run(evaluate, start, 0.1, 3, n, out / "stageC.npy",
                              diagnostic="up_fraction")

@@ -28,35 +28,27 @@ import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import analysis
-from sbbw_jax.metrics import foot_landings, ground_contact
 from sbbw_jax.simulate import drive_sequence, n_steps_for, rollout
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fitting"))
+sys.path.insert(0, str(ROOT / "experiments"))
 import cma_stage  # noqa: E402
+import p02_initiation as p02  # noqa: E402
 import fit_walk  # noqa: E402
 import search_initiation as si  # noqa: E402
 
 SPEED = (1.21, 0.06)  # P3's steady speed and band [m/s]
 
 
-def cycles(tactile, com_x, t, params):
-    """Durations [s] and mean speeds [m/s] of the cycles between right landings."""
-    strikes = foot_landings(ground_contact(tactile, float(params.config.dt)), params)[0]
-    durations = np.diff(t[strikes])
-    return durations, np.diff(com_x[strikes]) / np.maximum(durations, 1e-9)
-
-
 def p2_terms(durations, speeds, params):
-    """(duration spread / 5 %, speed spread / 10 %, late speed off P3 / its band) from the
-    third cycle, or None with fewer than 4 cycles or one of implausible length."""
-    period = 1.0 / float(params.pattern.frequency)
-    lo, hi = analysis.CYCLE_RANGE
-    if len(durations) < 4 or np.any((durations < lo * period) | (durations > hi * period)):
+    """(duration spread / its bound, speed spread / its bound, last three cycles' speed off
+    P3 / its band) from `experiments/p02_initiation.py`'s criterion, or None where P2 sees
+    fewer than 4 cycles or one of implausible length."""
+    late = p02.spreads(durations, speeds)
+    if late is None or p02.implausible_durations(durations, params):
         return None
-    d, v = durations[2:], speeds[2:]
-    return (np.ptp(d) / d.mean() / 0.05, np.ptp(v) / max(abs(v.mean()), 1e-6) / 0.1,
+    return (late[0] / p02.BOUNDS[0], late[1] / p02.BOUNDS[1],
             abs(speeds[-3:].mean() - SPEED[0]) / SPEED[1])
 
 
@@ -76,7 +68,7 @@ def gap(name: str, deltas):
         return tr.tactile, tr.com[:, 0], tr.t, tr.status
     tactile, com_x, t, status = jax.device_get(jax.jit(jax.vmap(one))(stacked))
     for i, d in enumerate(deltas):
-        _, v = cycles(tactile[i], com_x[i], t[i], base)
+        _, v = p02.cycles(tactile[i], com_x[i], t[i], base)
         print(f"gap 0.5 {d:+.4f}: {'fell' if np.any(status[i]) else 'up'}, speeds "
               + " ".join(f"{x:.2f}" for x in v[:6]) + " ... last 3 "
               + " ".join(f"{x:.3f}" for x in v[-3:]), flush=True)
@@ -98,7 +90,7 @@ def search(name: str, out: pathlib.Path, generations: int, w: float, pw: float, 
         gait, tactile, com_x, t, status, pitch = jax.device_get(batched(jnp.asarray(us)))
         rows = []
         for i in range(len(us)):
-            durations, speeds = cycles(tactile[i], com_x[i], t[i], base)
+            durations, speeds = p02.cycles(tactile[i], com_x[i], t[i], base)
             terms = p2_terms(durations, speeds, base)
             penalty = 10.0 if terms is None else sum(max(x - 1, 0) + 0.1 * x for x in terms)
             cost = (float(gait[i]) + w * penalty + 100 * np.mean(status[i] != 0)
@@ -118,11 +110,7 @@ def search(name: str, out: pathlib.Path, generations: int, w: float, pw: float, 
         rows = graded(us)
         return np.asarray([r[0] for r in rows]), np.asarray([r[1] for r in rows])
 
-    u = si.start_point(base) if start is None else si.padded(base, np.load(start))
-    if start is None and not np.any([float(getattr(base.standing, n)) for n in si.SIZES]):
-        launch = slice(si.N_PHASED, None)
-        seeded = np.asarray([si.LAUNCH_SEED[n] for n, _, _ in si.LAUNCH_KNOBS])
-        u[launch] = (seeded - si.LOWER[launch]) / (si.UPPER[launch] - si.LOWER[launch])
+    u = si.launch_start(base) if start is None else si.padded(base, np.load(start))
     show("the set's own launch", si.start_point(base))
     show("start", u)
     c = cma_stage.run(evaluate, u, 0.1, seed, generations, out / "stageC.npy",
