@@ -134,7 +134,9 @@ sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import cma_stage  # noqa: E402
 import fit_walk  # noqa: E402
 
-START = fit_walk.starting_params()
+# Every record of this search was fitted with the force-matched slip anchor (the model's default
+# before session 27); `--slip-anchor follow_point` searches and exports with Eq. 13's.
+START = sbbw_jax.with_config(fit_walk.starting_params(), slip_anchor="force_matched")
 LOG_SCALE = {"gk1", "gk2", "f2_trunk", "ia_com"}
 
 
@@ -225,6 +227,12 @@ def padded(u):
     """Unit-cube point `u` with the start values of the knobs after its last appended."""
     u = np.asarray(u, dtype=float)
     return np.concatenate([u, to_unit([k[3] for k in KNOBS])[u.shape[0]:]])
+
+
+def use_slip_anchor(rule: str):
+    """Search and export with `Config.slip_anchor` `rule` (every knob's base, `START`)."""
+    global START
+    START = sbbw_jax.with_config(START, slip_anchor=rule)
 
 
 def params_at(u):
@@ -572,10 +580,12 @@ def export(u, out: pathlib.Path, start_from=None):
     sbbw_jax.save_params(params, out / "walk.json")
     changes = fit.changes_between(sbbw_jax.paper_params(), params,
                                   fit_walk.trainables(START) + SWING_TRAINABLES)
+    slip = ("" if params.config.slip_anchor == sbbw_jax.Config().slip_anchor
+            else f" slip_anchor={params.config.slip_anchor!r};")
     (out / "changes.txt").write_text(
         "Values moved from paper_params() by fitting/search_walk.py (stage 0 rescaling of\n"
         "W_PG, tonic drive, then the CMA-ES stages of its docstring); config:\n"
-        f"speed_mode='planted'; smoothing.eps {EXPORT_EPS:g} (paper_params: 1).\n\n"
+        f"speed_mode='planted';{slip} smoothing.eps {EXPORT_EPS:g} (paper_params: 1).\n\n"
         + fit.format_changes(changes) + "\n")
 
 
@@ -639,7 +649,12 @@ def main(argv=None):
                         help="only print each record's --cost over --seconds, lesion, pitch and "
                              "slow terms, the lesioned and slow variants' distances / fall "
                              "times")
+    parser.add_argument("--slip-anchor", choices=["force_matched", "follow_point"],
+                        default=START.config.slip_anchor,
+                        help="Config.slip_anchor of every searched and exported set (every "
+                             "record before session 27: force_matched)")
     args = parser.parse_args(argv)
+    use_slip_anchor(args.slip_anchor)
     if args.lesion_report:
         lesion_report(args.lesion_report, args.seconds, getattr(fit_walk, args.cost),
                       args.lesion_weight, args.pitch_weight, args.slow_weight, args.orbit_weight,

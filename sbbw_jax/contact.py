@@ -5,8 +5,17 @@ below the ground profile, F_y = [K_gy (y_g(x) - y) - B_gy ydot]_+ (the heels' K_
 by `heel_pad`, 1 as printed). Horizontal force: a spring-
 damper to the touch-down anchor x_o (Eq. 13) while |F_x| <= mu_s F_y, else kinetic friction
 -mu_k F_y sgn(xdot) (Eq. 14). Whether a point sticks or slips, and where its anchor is, are
-decided once per step (`update_anchors`) and held over the step; a slipping anchor is dragged
-to where the spring-damper law gives the kinetic force, so sticking resumes without a jump.
+decided once per step (`update_anchors`) and held over the step. Where a slipping anchor goes
+is `Config.slip_anchor`:
+- "follow_point" (default): with the point (x_o = x), so a point sticks where it touched down
+  or stopped slipping: Eq. 13's x_o, "a location where either heel or toe touches the ground
+  initially".
+- "force_matched" (the sets shipped before session 27 were fitted with it): to where the
+  spring-damper law gives the kinetic force, so sticking resumes without a jump in force. But
+  a point touching down at horizontal speed v (F_y still about 0, so it slips for a step) gets
+  its anchor B_gx v / K_gx = 0.1 s x v from where it touched, and is pulled that far back once
+  it sticks (5 cm on average, up to 7.9 cm, at the `walk` set's heel strikes).
+docs/notes/2026-12-12-calibration.md, session 27.
 
 Those two decisions (touching, slipping) are the contact's mode. By default
 (`Config.contact_mode_gradient="held"`) derivatives do not flow through them: reverse and
@@ -87,18 +96,25 @@ def _stick(contact, anchor, x, vx):
 
 def update_anchors(contact: ContactParams, smoothing: Smoothing, hard: bool,
                    anchor: Float[Array, "4"], position, velocity,
-                   mode_gradient: str = "held") -> ContactState:
+                   mode_gradient: str = "held", slip_anchor: str = "follow_point"
+                   ) -> ContactState:
     """Stick-slip decision and anchors for the coming step, from the current point motion;
-    `mode_gradient` as `Config.contact_mode_gradient`."""
+    `mode_gradient` as `Config.contact_mode_gradient`, `slip_anchor` as `Config.slip_anchor`."""
     if mode_gradient not in ("held", "exact"):
         raise ValueError(f"contact_mode_gradient must be 'held' or 'exact', got {mode_gradient!r}")
+    if slip_anchor not in ("follow_point", "force_matched"):
+        raise ValueError(f"slip_anchor must be 'follow_point' or 'force_matched', got "
+                         f"{slip_anchor!r}")
     mode = jax.lax.stop_gradient if mode_gradient == "held" else (lambda weight: weight)
     x, vx = position[:, 0], velocity[:, 0]
     fy = vertical_force(contact, smoothing, hard, position, velocity)
     touching = mode(nx.step(penetration(contact, position), smoothing.length, hard))
     stick = _stick(contact, anchor, x, vx)
     slipping = mode(nx.step(jnp.abs(stick) - contact.mu_s * fy, smoothing.force, hard))
-    dragged = x + (_kinetic(contact, smoothing, hard, fy, vx) + contact.b_x * vx) / contact.k_x
+    if slip_anchor == "follow_point":
+        dragged = x
+    else:
+        dragged = x + (_kinetic(contact, smoothing, hard, fy, vx) + contact.b_x * vx) / contact.k_x
     held = slipping * dragged + (1 - slipping) * anchor
     return ContactState(anchor=touching * held + (1 - touching) * x, slipping=slipping)
 

@@ -49,6 +49,10 @@ class Config(eqx.Module):
       with the mode held at its (smoothed) value, as hard mode does; "exact" differentiates
       through it, the exact derivative of the smoothed model, whose tangent grows up to 10x a
       step while a point is between sticking and slipping (the `contact` module says why).
+    - `slip_anchor`: where a slipping contact point's anchor x_o goes (`contact` module):
+      "follow_point" (default) with the point, so that x_o is where the point touched down
+      (Eq. 13), or "force_matched" where the spring-damper gives the kinetic force (the sets
+      shipped before session 27 were fitted with it; their files say so).
     """
 
     dt: float = eqx.field(static=True, default=5e-4)
@@ -63,6 +67,8 @@ class Config(eqx.Module):
     neural: bool = eqx.field(static=True, default=True)
     checkpoint_every: int = eqx.field(static=True, default=20_000)
     contact_mode_gradient: Literal["held", "exact"] = eqx.field(static=True, default="held")
+    slip_anchor: Literal["follow_point", "force_matched"] = eqx.field(static=True,
+                                                                      default="follow_point")
 
     @property
     def n_taps(self) -> int:

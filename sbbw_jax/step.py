@@ -128,7 +128,7 @@ def _sense(params: ModelParams, q, qd, anchor):
     kin = body_.kinematics(params.body, q, qd)
     position, velocity = kin.position[7:], kin.velocity[7:]
     anchors = contact.update_anchors(params.contact, sm, cfg.hard, anchor, position, velocity,
-                                     cfg.contact_mode_gradient)
+                                     cfg.contact_mode_gradient, cfg.slip_anchor)
     grf = contact.ground_forces(params.contact, sm, cfg.hard, anchors, position, velocity)
     return kin, anchors, contact.tactile(params.contact, sm, cfg.hard, grf)
 

@@ -94,6 +94,32 @@ def test_stick_slip_switch_at_mu_s_fy(params, margin, slipping):
         np.testing.assert_allclose(force[:, 0], -margin * float(c.mu_s) * fy, rtol=1e-9)
 
 
+@pytest.mark.parametrize("slip_anchor, offset_per_speed", [("force_matched", 0.1),
+                                                            ("follow_point", 0.0)])
+def test_anchor_of_a_point_touching_down(params, slip_anchor, offset_per_speed):
+    """A point touching down at -0.78 m/s (the shipped walk's heel strikes) with F_y still
+    about 0 slips for a step; "force_matched" then holds its anchor B_gx / K_gx = 0.1 s x v
+    from where it touched (the spring then pulls it 7.8 cm back), "follow_point" where it
+    touched (Eq. 13's x_o). Sticking on the next step keeps that anchor."""
+    c, sm = params.contact, params.smoothing
+    v, x = -0.78, 2.5
+    position, velocity, _ = _one_point(1.0, 0.0, v, params)
+    position = position.at[:, 0].set(x)
+    touched = contact.update_anchors(c, sm, True, jnp.full(4, x), position, velocity,
+                                     slip_anchor=slip_anchor)  # in the air it was at x
+    np.testing.assert_array_equal(touched.slipping, 1.0)
+    # (F_y 1 N: its kinetic friction moves a force-matched anchor by 0.06 mm)
+    np.testing.assert_allclose(touched.anchor, x + offset_per_speed * v, atol=1e-4)
+    loaded, _, _ = _one_point(800.0, 0.0, 0.0, params)  # body weight on it, stopped
+    held = contact.update_anchors(c, sm, True, touched.anchor, loaded.at[:, 0].set(x),
+                                  jnp.zeros((4, 2)), slip_anchor=slip_anchor)
+    np.testing.assert_array_equal(held.slipping, 0.0)
+    np.testing.assert_array_equal(held.anchor, touched.anchor)
+    with pytest.raises(ValueError, match="slip_anchor must be 'follow_point' or"):
+        contact.update_anchors(c, sm, True, touched.anchor, position, velocity,
+                               slip_anchor="bogus")
+
+
 def test_contact_mode_is_smoothed_in_value_and_held_in_derivatives(smooth_params):
     """At the stick-slip boundary (spring force = mu_s F_y) the smoothed slip decision is half
     on, and derivatives see it held: zero with respect to the points' positions and

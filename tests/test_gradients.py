@@ -160,11 +160,13 @@ def test_gradient_through_the_calibrated_walk_stays_bounded(smooth_params):
     loss reading every sample: the largest gradient entry is about 6. Differentiated through
     the smoothed stick-slip decision (before the contact mode was held in derivatives,
     `sbbw_jax.contact`) it was 6e19: a foot point in transition multiplied the tangent by up to
-    10 a step."""
+    10 a step. The walk runs with the module's config, so the compiled gradient is reused:
+    `speed_mode` only sets the start, and `slip_anchor` is the default's (Eq. 13's touch-down
+    anchor; the set was fitted with "force_matched", and under this one it walks 7 s)."""
     walk = analysis.smooth(sbbw_jax.load_params("walk"), 0.3)
     state = sbbw_jax.initial_state(walk)  # its planted start
-    # `speed_mode` only sets the start: with the module's config the compiled gradient is reused.
-    walk = sbbw_jax.with_config(walk, speed_mode=smooth_params.config.speed_mode)
+    walk = sbbw_jax.with_config(walk, speed_mode=smooth_params.config.speed_mode,
+                                slip_anchor=smooth_params.config.slip_anchor)
     assert walk.config == smooth_params.config
     n = n_steps_for(walk, SECONDS)
     (_, trajectory), grad = loss_and_gradient(walk, state, jnp.full(n, 1.0 / n))
