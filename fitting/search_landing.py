@@ -303,7 +303,7 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path):
     sbbw_jax.save_params(params, out / "walk.json")
     changes = fit.changes_between(base, params, [fit.Trainable(f) for f in CHANGED_FIELDS])
     (out / "changes.txt").write_text(
-        f"Values moved from the shipped set '{base_name}' by fitting/search_landing.py "
+        f"Values moved from the set '{base_name}' by fitting/search_landing.py "
         f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, sessions 19-20); every "
         f"other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
     return params

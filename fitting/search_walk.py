@@ -25,14 +25,21 @@ set:
    0.02, 12 generations, same weights (records/...-lesion-30s-w5.npy); `--refine` that over
    30 s, seed 20, sigma 0.02, 25 generations, `--robust 0.002 --lesion-weight 5
    --pitch-weight 50`: its walking values (records/2026-12-12-trunk-w50.npy).
-   The set shipped since session 13 continues from those knobs (`fitting/reproduce_walk.py`'s
+   The set shipped in sessions 13-26 continues from those knobs (`fitting/reproduce_walk.py`'s
    `REFINEMENTS` list every run's options; floquet notebook, sessions 9-13): gk_COM x1.05 and
    the COM channel's F2 x1.15, the growth term (`lyapunov-c`), the regularity hinge
    (`regularity-c`), then the radius term with the keep hinges (`radius-r2`, `r3`, `r5`) and
    last `--refine records/2026-12-18-radius-r5-notshipped.npy --cost humanlike --seconds 30
    --robust 0.002 --lesion-weight 5 --pitch-weight 100 --regularity-weight 10 --keep-weight 3
    --radius-weight 100 --hold swing_GM,swing_phase,swing_width,W_5_0 --sigma3 0.005 --seed3
-   108 --stage3 15`: the shipped walking values (records/2026-12-20-radius-r6.npy; F1 0.944).
+   108 --stage3 15`: its walking values (records/2026-12-20-radius-r6.npy; F1 0.944).
+   The set shipped since session 27 refits those knobs with Eq. 13's contact anchor
+   (`--slip-anchor follow_point`; calibration notebook, session 27): `--refine
+   records/2026-12-20-radius-r6.npy --slip-anchor follow_point --cost humanlike --seconds 20
+   --lesion-weight 5 --pitch-weight 50 --hold swing_GM,swing_phase,swing_width,W_5_0 --sigma3
+   0.04 --seed3 501 --stage3 150` (records/2026-12-23-follow-point-r501-notshipped.npy), then
+   `--refine` that with `--keep-weight 3 --sigma3 0.02 --seed3 511 --stage3 60`, the rest
+   alike: the shipped walking values (records/2026-12-23-follow-point-r511.npy).
 8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
@@ -40,11 +47,15 @@ set:
 `--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
 the same vmapped batch. `--export ... --start-from SET` keeps SET's standing schedule and
-initiation pulse: records/2026-12-20-radius-r6.npy exported `--start-from
-fitting/records/2026-12-20-radius-r6-init.json` (its own pulse: `fitting/search_initiation.py`
-stages A-B on the knobs exported with regularity-c's start,
-records/2026-12-18-regularity-c-init-notshipped.json) equals walk.json byte for byte (and the
-set shipped in sessions 5-12 was trunk-w50's record exported with the lesion2-init pulse);
+initiation pulse: records/2026-12-23-follow-point-r511.npy exported `--slip-anchor
+follow_point --start-from fitting/records/2026-12-23-follow-point-r511-launch.json` (r501's
+standing schedule, `fitting/search_standing.py` stages A-B, and a launch searched on r511's
+knobs graded by P2, `docs/notes/launch_criterion_probes.py search ... 100 10 5 11`) equals
+walk.json byte for byte (records/2026-12-20-radius-r6.npy exported `--start-from
+fitting/records/2026-12-20-radius-r6-init.json`, its own pulse from
+records/2026-12-18-regularity-c-init-notshipped.json, is the set shipped in sessions 13-26,
+records/2026-12-20-walk-force-matched.json, and the set shipped in sessions 5-12 was
+trunk-w50's record exported with the lesion2-init pulse);
 `--lesion-report KNOBS.npy ...` prints a record's cost, its lesion, pitch and slow terms and
 the lesioned and slow variants' fall times.
 `--pitch-weight W` (session 5) adds W x `pitch_term`: the nominal rollout's max |trunk pitch|
@@ -418,7 +429,7 @@ def radius_term(params):
     `RADIUS_TARGET`)), each the stride map's largest |multiplier| there (`floquet.section_radii`,
     what F1 computes); `RADIUS_FALLEN` a section if the walk falls. trunk-w50's radii (shipped
     in sessions 5-12) are 1.13 / 1.18 / 1.10 / 1.06 (float32): a term of 0.49; the set shipped
-    since session 13 has 0.944 / 0.949 / 0.943 / 0.926: 0."""
+    in sessions 13-26 has 0.944 / 0.949 / 0.943 / 0.926: 0."""
     radii, status = floquet.section_radii(params, floquet.stride_steps(START), RADIUS_SECTIONS,
                                           RADIUS_KRYLOV)
     term = jnp.sum(jnp.nan_to_num(jax.nn.relu(jnp.log(radii / RADIUS_TARGET)), nan=RADIUS_FALLEN))

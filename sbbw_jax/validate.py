@@ -194,8 +194,8 @@ PHASE_GAP_TOLERANCE = 1e-6  # cycles: float32 phases written to a file and read 
 
 def _legs_half_a_cycle_apart(name):
     """The two legs' pulse generators run 180 degrees apart: the paper enforces it (Sects.
-    3.2.1 and 3.3, assumption IA-3), and a gap off by 0.01 cycle already slows the shipped
-    walk from 1.23 to 1.15 m/s (docs/notes/2026-12-12-calibration.md, session 26)."""
+    3.2.1 and 3.3, assumption IA-3), and a gap off by 0.01 cycle already slowed the walk
+    shipped in session 26 from 1.23 to 1.15 m/s (docs/notes/2026-12-12-calibration.md)."""
     return Rule(name, lambda v, p: abs((v[0] - v[1]) % 1.0 - 0.5) <= PHASE_GAP_TOLERANCE,
                 lambda p: f"half a cycle apart: {name}[0] - {name}[1] = 0.5 (mod 1) within "
                           f"{PHASE_GAP_TOLERANCE:g} cycles (the paper runs the legs' pulse "

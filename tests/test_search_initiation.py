@@ -14,9 +14,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import search_initiation as si  # noqa: E402
 
+NO_LAUNCH = "walk_braking"  # a shipped set without a launch (`walk` has one since session 27)
+
 
 def test_the_sets_own_point_has_no_launch_exactly():
-    base = sbbw_jax.load_params("walk")
+    base = sbbw_jax.load_params(NO_LAUNCH)
     p = si.with_pulse(base, si.start_point(base))
     for name in si.SIZES:
         assert float(getattr(p.standing, name)) == 0.0
@@ -35,7 +37,7 @@ def test_launch_knobs_set_the_launch_fields():
 
 
 def test_a_pulse_and_phase_record_is_padded_with_the_sets_values(tmp_path):
-    base = sbbw_jax.load_params("walk")
+    base = sbbw_jax.load_params(NO_LAUNCH)
     old = np.full(si.N_PHASED, 0.3)
     u = si.padded(base, old)
     assert u.shape == (len(si.KNOBS),)
@@ -54,7 +56,7 @@ def _flat(points):
 
 
 def test_launch_stages_seed_only_a_set_without_a_launch(tmp_path):
-    base = sbbw_jax.load_params("walk")
+    base = sbbw_jax.load_params(NO_LAUNCH)
     best = si.search_launch(base, tmp_path, scale=1 / si.GENERATIONS, evaluate=_flat)
     values = si.LOWER + best * (si.UPPER - si.LOWER)
     for (name, _, _), value in zip(si.LAUNCH_KNOBS, values[si.N_PHASED:], strict=True):

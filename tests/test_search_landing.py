@@ -17,6 +17,7 @@ from sbbw_jax.constants import BFL, TA  # noqa: E402
 
 DT = 0.0005
 RECORD = ROOT / "fitting" / "records" / "2026-12-22-heel-grid-walk-braking.npy"
+BASE = "fitting/records/2026-12-20-walk-force-matched.json"  # as the changes file names it
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
@@ -76,12 +77,14 @@ def test_braking_knobs_set_their_values_and_nothing_else():
 
 
 def test_the_shipped_braking_set_is_its_record_exported(tmp_path):
-    """`walk_braking` is `walk` with the heel knobs of its record, byte for byte: the
-    command, in its own process (the package's default float32, where this suite runs
+    """`walk_braking` is the `walk` set it was searched around (shipped until session 27, with
+    the force-matched slip anchor: `BASE`) with the heel knobs of its record, byte for byte:
+    the command, in its own process (the package's default float32, where this suite runs
     float64); its changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
-                    str(RECORD), "--knobs", "heel", "--out", str(tmp_path)], check=True,
-                   capture_output=True, env={**os.environ, "JAX_ENABLE_X64": "0"})
+                    str(RECORD), "--knobs", "heel", "--params", BASE, "--out", str(tmp_path)],
+                   check=True, capture_output=True, cwd=ROOT,
+                   env={**os.environ, "JAX_ENABLE_X64": "0"})
     for exported, shipped in (("walk.json", "walk_braking.json"),
                               ("changes.txt", "walk_braking.changes.txt")):
         assert (tmp_path / exported).read_bytes() == (SHIPPED / shipped).read_bytes()

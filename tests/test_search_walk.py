@@ -264,17 +264,22 @@ def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
     assert float(search_walk.radius_term(p)) == search_walk.RADIUS_FALLEN * 4
 
 
-@pytest.mark.parametrize("name, record, start", [
-    ("walk", "2026-12-20-radius-r6.npy", "2026-12-20-radius-r6-init.json"),
-    ("walk_fow", "2026-12-12-emg-fow-w5.npy", "2026-12-12-lesion2-init-notshipped.json")])
-def test_each_shipped_set_is_its_knob_record_exported(name, record, start, tmp_path):
+@pytest.mark.parametrize("name, record, start, slip_anchor", [
+    ("walk", "2026-12-23-follow-point-r511.npy", "2026-12-23-follow-point-r511-launch.json",
+     "follow_point"),
+    ("walk_fow", "2026-12-12-emg-fow-w5.npy", "2026-12-12-lesion2-init-notshipped.json",
+     "force_matched")])
+def test_each_shipped_set_is_its_knob_record_exported(name, record, start, slip_anchor,
+                                                      tmp_path):
     """The printed structure's set (`walk`) and the extended one's (`walk_fow`) are their
-    knob records exported with the standing schedule and initiation pulse of their start-up
-    searches (search_walk's docstring), byte for byte: the command, in its own process (the
-    package's default float32, where this suite runs float64)."""
+    knob records exported with the standing schedule, initiation pulse and launch of their
+    start-up searches (search_walk's docstring) and the slip anchor they were fitted with,
+    byte for byte: the command, in its own process (the package's default float32, where this
+    suite runs float64)."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_walk.py"), "--export",
-                    str(RECORDS / record), "--start-from", str(RECORDS / start), "--out",
-                    str(tmp_path)], check=True, capture_output=True,
+                    str(RECORDS / record), "--start-from", str(RECORDS / start),
+                    "--slip-anchor", slip_anchor, "--out", str(tmp_path)], check=True,
+                   capture_output=True,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
     assert (tmp_path / "walk.json").read_bytes() == (SHIPPED / f"{name}.json").read_bytes()
 
