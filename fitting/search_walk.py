@@ -39,7 +39,9 @@ set:
    --lesion-weight 5 --pitch-weight 50 --hold swing_GM,swing_phase,swing_width,W_5_0 --sigma3
    0.04 --seed3 501 --stage3 150` (records/2026-12-23-follow-point-r501-notshipped.npy), then
    `--refine` that with `--keep-weight 3 --sigma3 0.02 --seed3 511 --stage3 60`, the rest
-   alike: the shipped walking values (records/2026-12-23-follow-point-r511.npy).
+   alike (records/2026-12-23-follow-point-r511.npy), then that with `--keep-weight 3
+   --radius-weight 100 --regularity-weight 10 --sigma3 0.005 --seed3 532 --stage3 15`: the
+   shipped walking values (records/2026-12-24-follow-point-r532.npy; F1 0.891).
 8. `--refine` stage 6 over all 36 knobs, `fit_walk.humanlike_knee` (stance knee flexion in
    loading response, per-foot GRF, hinges that keep stage 6's met targets), 20 s, seed 8,
    sigma 0.03: docs/notes/2026-12-12-stance-knee.md.
@@ -47,7 +49,7 @@ set:
 `--lesion-weight W` (session 4, point 9) adds W x `lesion_term` to the refinement
 cost: the no-COM-loop and weak-trunk-loop variants' distance in 10 s over the nominal's, run in
 the same vmapped batch. `--export ... --start-from SET` keeps SET's standing schedule and
-initiation pulse: records/2026-12-23-follow-point-r511.npy exported `--slip-anchor
+initiation pulse: records/2026-12-24-follow-point-r532.npy exported `--slip-anchor
 follow_point --start-from fitting/records/2026-12-23-follow-point-r511-launch.json` (r501's
 standing schedule, `fitting/search_standing.py` stages A-B, and a launch searched on r511's
 knobs graded by P2, `docs/notes/launch_criterion_probes.py search ... 100 10 5 11`) equals

@@ -265,7 +265,7 @@ def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
 
 
 @pytest.mark.parametrize("name, record, start, slip_anchor", [
-    ("walk", "2026-12-23-follow-point-r511.npy", "2026-12-23-follow-point-r511-launch.json",
+    ("walk", "2026-12-24-follow-point-r532.npy", "2026-12-23-follow-point-r511-launch.json",
      "follow_point"),
     ("walk_fow", "2026-12-12-emg-fow-w5.npy", "2026-12-12-lesion2-init-notshipped.json",
      "force_matched")])
