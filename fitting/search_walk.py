@@ -133,6 +133,7 @@ Usage:
 import argparse
 import pathlib
 import sys
+import typing
 
 import equinox as eqx
 import jax
@@ -662,7 +663,8 @@ def main(argv=None):
                         help="only print each record's --cost over --seconds, lesion, pitch and "
                              "slow terms, the lesioned and slow variants' distances / fall "
                              "times")
-    parser.add_argument("--slip-anchor", choices=["force_matched", "follow_point"],
+    rules = typing.get_args(sbbw_jax.Config.__dataclass_fields__["slip_anchor"].type)
+    parser.add_argument("--slip-anchor", choices=rules,
                         default=START.config.slip_anchor,
                         help="Config.slip_anchor of every searched and exported set (every "
                              "record before session 27: force_matched)")
