@@ -20,17 +20,12 @@ def main(argv=None):
     run = report.experiment_args(__doc__, "P7", seconds=10.0, argv=argv)
     tr, m = analysis.walk(run.params, run.seconds)
     plotting.muscle_activations(tr, m, run.figure_path("activations.png"))
-    n = analysis.valid_length(tr)
-    avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"] or [],
-                                 n_points=100)
     r, lags = None, {}
     verdict = analysis.no_cycles_verdict(m)
-    if avg is not None:
-        human = costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)  # (9, 100)
-        model = avg["mean"].T  # (9, 100)
-        r = {}
-        for i, name in enumerate(MUSCLES):
-            r[name] = pearson(model[i], human[i])
+    profiles = cycle_profiles(tr, m)
+    if profiles is not None:
+        model, human = profiles
+        r = {name: pearson(model[i], human[i]) for i, name in enumerate(MUSCLES)}
         for name in PAPER_BEST:
             i = MUSCLES.index(name)
             if r[name] is not None:
@@ -57,6 +52,18 @@ def main(argv=None):
         "best_lags": lags,
         "notes": [lag_note(lags, run.params)] if lags else [],
     })
+
+
+def cycle_profiles(tr: dict, m: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """(model, human), each (9, 100): the right leg's cycle-averaged activations of a walk
+    (`tr`, its `m = gait_metrics`) and the human envelopes at its stance fraction; None
+    without a complete cycle."""
+    n = analysis.valid_length(tr)
+    avg = analysis.cycle_average(tr["t"][:n], tr["activation"][:n, 0], m["cycle_times_s"] or [],
+                                 n_points=100)
+    if avg is None:
+        return None
+    return avg["mean"].T, costs.human_emg_reference(m["stance_fraction"] or 0.6, 100)
 
 
 def pearson(model: np.ndarray, human: np.ndarray) -> float | None:

@@ -32,6 +32,8 @@ from sbbw_jax import analysis
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 EXPERIMENTS = ("P1", "P2", "P6", "P7", "P13")
 STOP_TORQUE_NM = 1.0  # a joint is on its stop while |stop torque| exceeds this
+# Point 8: peak joint torques within 2x human walking values [N m]
+TORQUE_BOUNDS_NM = {"ankle": 250.0, "knee": 150.0, "hip": 150.0}
 
 
 def stride_rms_change_deg(tr: dict, cycle_times, n_strides: int = 5) -> float | None:
@@ -173,7 +175,7 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
         ("2", "initiation steady by cycle 3 (P2)", exp["P2"]["ours"],
          exp["P2"]["verdict"].startswith("reproduced")),
         ("3", "walks at f 0.8, eta 0.9 (paper 0.72 m/s)",
-         f"{'fell at %.2f s' % slow['fall_time_s'] if slow['fell'] else 'no fall'}, "
+         f"{'fell at {:.2f} s'.format(slow['fall_time_s']) if slow['fell'] else 'no fall'}, "
          f"{analysis.fmt(slow['speed_mps'])} m/s", not slow["fell"]),
         *[("4", f"EMG r {m} >= 0.6", emg.get(m), _ok(emg.get(m), lambda v: v >= 0.6))
           for m in ("GM", "SO", "BFS", "IP")],
@@ -191,10 +193,11 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
          _ok(walk["peak_vertical_grf_bw"], lambda v: v <= 1.5)),
         ("8", "  same, after the first 2 s", walk["peak_vertical_grf_after_2s_bw"],
          _ok(walk["peak_vertical_grf_after_2s_bw"], lambda v: v <= 1.5)),
-        ("8", "GRF biphasic (P6)", exp["P6"]["ours"], exp["P6"]["verdict"].startswith("reproduced")),
-        ("8", "ankle torque <= 250 N m", torque["ankle"], _ok(torque["ankle"], lambda v: v <= 250)),
-        ("8", "knee torque <= 150 N m", torque["knee"], _ok(torque["knee"], lambda v: v <= 150)),
-        ("8", "hip torque <= 150 N m", torque["hip"], _ok(torque["hip"], lambda v: v <= 150)),
+        ("8", "GRF biphasic (P6)", exp["P6"]["ours"],
+         exp["P6"]["verdict"].startswith("reproduced")),
+        *[("8", f"{joint} torque <= {bound:g} N m", torque[joint],
+           _ok(torque[joint], lambda v, b=bound: v <= b))
+          for joint, bound in TORQUE_BOUNDS_NM.items()],
         ("8", "swing knee flexion >= 50 deg", walk["swing_knee_flexion_deg"],
          _ok(walk["swing_knee_flexion_deg"], lambda v: v >= 50)),
         ("8", "time on a joint stop (max over joints) < 5 %", walk["max_time_on_a_stop_fraction"],

@@ -24,15 +24,17 @@ cycle-averaged vertical GRF peaks below 1.05 BW [per 0.05 BW] (P6: both > 1 BW);
 `--smooth-weight W` adds W x issue 3 point 7 at the set's own eps (a smooth-mode copy of the
 batch: 10 if it falls, else its speed's difference from hard mode's past 1.5 % per 0.5 %);
 `--lesion-weight W` adds W per lesioned copy (no COM loop, trunk loop x0.3: issue 3 point 9, in
-the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up at 10 s).
+the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up at 10 s);
+`--torque-weight W` adds W x each joint's peak torque past `TORQUE_MARGIN_NM` under point 8's
+bound (`assess_walk.TORQUE_BOUNDS_NM`) [per `TORQUE_MARGIN_NM`].
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
-      [--robust EPS] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
-      [--grf-limit BW]
+      [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] [--smooth-weight W] \
+      [--lesion-weight W] [--torque-weight W] [--grf-limit BW]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
-  python fitting/search_landing.py export KNOBS.npy [--knobs ...] --out DIR  # DIR/walk.json
+  python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
 
 import argparse
@@ -54,10 +56,12 @@ sys.path.insert(0, str(ROOT / "experiments"))
 import assess_walk  # noqa: E402
 import cma_stage  # noqa: E402
 import p06_grf  # noqa: E402
+import shipping  # noqa: E402
 
 STEADY_S = 4.0  # s: landings after this are scored
 ANKLE_MIN_DEG = -5.0
 SLAP_SPEED = metrics.SLAP_SPEED  # rad/s
+TORQUE_MARGIN_NM = 5.0  # the torque term's hinge sits this far under point 8's bounds
 
 # (name, getter, index, lower, upper) of each searched value, in a unit cube.
 KNOBS = [
@@ -97,11 +101,13 @@ class Probe:
 
     def __init__(self, knobs: str = "printed", seconds: float = 12.0, flat_weight: float = 0.0,
                  biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
-                 lesion_weight: float = 0.0, grf_limit: float = 1.5):
+                 lesion_weight: float = 0.0, grf_limit: float = 1.5,
+                 torque_weight: float = 0.0):
         self.name, self.knobs = knobs, KNOB_SETS[knobs]
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
+        self.torque_weight = torque_weight
         self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel") else 0.0
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
@@ -151,6 +157,13 @@ def landing_measures(tr: dict, params) -> dict:
             "toe_lag_s": np.array(lag)}
 
 
+def torque_excess(peaks: dict) -> float:
+    """Sum over joints of the peak torque [N m] past `TORQUE_MARGIN_NM` under point 8's bound,
+    per `TORQUE_MARGIN_NM`; `peaks` maps joint names to peak |torque| [N m]."""
+    return sum(max(peaks[joint] - bound + TORQUE_MARGIN_NM, 0.0)
+               for joint, bound in assess_walk.TORQUE_BOUNDS_NM.items()) / TORQUE_MARGIN_NM
+
+
 def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dict]:
     """(cost, measures) of one trajectory."""
     m = analysis.plausible_cycles(metrics.gait_metrics(tr, params), params)
@@ -185,11 +198,12 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "stop": hinge(on_stop - stop_limit) / 0.01,
         "lock": on_stop / 0.01,
         "biphasic": sum(5.0 if v is None else hinge(1.05 - v) / 0.05 for v in peaks),
+        "torque": torque_excess(m["peak_joint_torque_nm"]),
     }
     weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
                "stance": 3, "double": 3, "heel_first": 10, "trunk": 5, "regularity": 5,
                "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
-               "biphasic": probe.biphasic_weight}
+               "biphasic": probe.biphasic_weight, "torque": probe.torque_weight}
     cost = sum(weights[k] * v for k, v in out.items())
     out.update(speed_mps=m["speed_mps"], grf_bw=grf, on_stop=on_stop,
                slap_fraction=float((land["lowering"] > SLAP_SPEED).mean()),
@@ -209,12 +223,22 @@ def lesioned_copies(params) -> list:
     return [jax.tree.map(lambda x: x[i], batch) for i in range(len(POINT9_LESIONS))]
 
 
-def evaluator(probe: Probe, base, robust: float = 0.0):
+def lower_ankle_threshold(params, delta: float):
+    """`params` with the ankle's stretch-reflex threshold (the onset of TA's presynaptic
+    inhibition) lowered by `delta` [rad]."""
+    return eqx.tree_at(lambda p: p.reflex.threshold, params,
+                       params.reflex.threshold.at[ANKLE].add(-delta))
+
+
+def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float = 0.0):
     """Unit-cube points (n, d) -> (costs (n,), slap fractions (n,)), one vmapped batch. With
     `robust` > 0 each point also runs from a walking start whose planted hip speed is scaled by
     1 + `robust` (as `fitting/search_walk.py --robust`), and its cost is the worse of the two:
     a gait that walks on one rounding of its rollout only (vmapped and single rollouts round
-    differently) is not kept."""
+    differently) is not kept. With `robust_threshold` > 0 each point also runs with the
+    ankle's reflex threshold lowered by that much [rad], and the worst cost counts: the lower
+    the threshold the lower the GRF peak, until the walk falls (session 28: within 0.004 rad
+    of the searched point), so without it the search settles on that edge."""
     stop_limit = assess_walk.walk_points(base, probe.seconds)["max_time_on_a_stop_fraction"]
     starts = [sbbw_jax.initial_state(base, "walking")]
     if robust:
@@ -226,6 +250,8 @@ def evaluator(probe: Probe, base, robust: float = 0.0):
     def evaluate(us):
         members = [probe.at(base, u) for u in np.asarray(us)]
         runs = [(p, s) for s in starts for p in members]
+        if robust_threshold:
+            runs += [(lower_ankle_threshold(p, robust_threshold), starts[0]) for p in members]
         copies = [lesioned_copies(p) for p in members] if probe.lesion_weight else []
         lesioned = [(c[i], starts[0]) for i in range(len(POINT9_LESIONS)) for c in copies]
         stack = lambda *x: jnp.stack(x)  # noqa: E731
@@ -234,7 +260,7 @@ def evaluator(probe: Probe, base, robust: float = 0.0):
                                                   jax.tree.map(stack, *[s for _, s in both])))
         scored = [score(probe, {k: v[i] for k, v in out.items()}, p, stop_limit)
                   for i, (p, _) in enumerate(runs)]
-        costs = np.array([c for c, _ in scored]).reshape(len(starts), -1).max(axis=0)
+        costs = np.array([c for c, _ in scored]).reshape(-1, len(members)).max(axis=0)
         if probe.lesion_weight:
             down = out["status"][len(runs):] != 0
             fall_s = np.where(down.any(axis=1), down.argmax(axis=1) * base.config.dt,
@@ -291,21 +317,28 @@ def show(probe: Probe, base, u):
 
 CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
-                  "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad")
+                  "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad",
+                  # the start-up of `--start-from` (`shipping.START_FIELDS`)
+                  "standing.tonic", "standing.gk", "standing.f2", "standing.reference",
+                  "standing.phase", "standing.lean", "standing.lean_time",
+                  "standing.launch_pitch", "standing.launch_intensity", "standing.launch_time",
+                  "pattern.initiation_amplitude", "pattern.initiation_onset",
+                  "pattern.initiation_duration", "pattern.initiation_leg")
 
 
-def export(probe: Probe, base_name: str, u, out: pathlib.Path):
+def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` around `base_name` as `OUT/walk.json` and what
-    moved from the base as `OUT/changes.txt`."""
+    moved from the base as `OUT/changes.txt`; with `start_from` (a set name or file), its
+    standing schedule and initiation pulse (`shipping.START_FIELDS`) in place of the base's."""
     base = sbbw_jax.load_params(base_name)
-    params = probe.at(base, u)
+    params = shipping.with_start_up(probe.at(base, u), start_from)
     out.mkdir(parents=True, exist_ok=True)
     sbbw_jax.save_params(params, out / "walk.json")
     changes = fit.changes_between(base, params, [fit.Trainable(f) for f in CHANGED_FIELDS])
     (out / "changes.txt").write_text(
         f"Values moved from the set '{base_name}' by fitting/search_landing.py "
-        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, sessions 19-20); every "
-        f"other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
+        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, sessions 19-20 and "
+        f"28); every other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
     return params
 
 
@@ -322,24 +355,32 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--start", metavar="KNOBS.npy", help="search from this point")
     parser.add_argument("--robust", type=float, default=0.0, metavar="EPS")
+    parser.add_argument("--robust-threshold", type=float, default=0.0, metavar="RAD",
+                        help="also score each point with the ankle's reflex threshold this "
+                             "much lower; the worse counts")
     parser.add_argument("--biphasic-weight", type=float, default=0.0)
     parser.add_argument("--smooth-weight", type=float, default=0.0)
     parser.add_argument("--lesion-weight", type=float, default=0.0)
+    parser.add_argument("--torque-weight", type=float, default=0.0)
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
+    parser.add_argument("--start-from", metavar="SET",
+                        help="export: the standing schedule and initiation pulse of this set")
     parser.add_argument("--out", default="fitting/out/landing",
                         help="export: the folder of walk.json and changes.txt")
     args = parser.parse_args(argv)
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
-                  args.smooth_weight, args.lesion_weight, args.grf_limit)
+                  args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight)
     if args.mode == "export":
-        export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out))
+        export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
+               args.start_from)
         return
     base = sbbw_jax.load_params(args.params)
     if args.mode == "search":
         start = np.load(args.start) if args.start else probe.unit(base)
-        cma_stage.run(evaluator(probe, base, args.robust), start, args.sigma, args.seed,
-                      args.generations, pathlib.Path(args.knobs_file), diagnostic="slap_fraction")
+        cma_stage.run(evaluator(probe, base, args.robust, args.robust_threshold), start,
+                      args.sigma, args.seed, args.generations, pathlib.Path(args.knobs_file),
+                      diagnostic="slap_fraction")
     show(probe, base, np.load(args.knobs_file))
 
 

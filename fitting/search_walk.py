@@ -147,6 +147,7 @@ from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, SO, TA, VA
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import cma_stage  # noqa: E402
 import fit_walk  # noqa: E402
+import shipping  # noqa: E402
 
 # Every record of this search was fitted with the force-matched slip anchor (the model's default
 # before session 27); `--slip-anchor follow_point` searches and exports with Eq. 13's.
@@ -567,11 +568,6 @@ EXPORT_EPS = 0.3  # smoothing.eps of an exported set: smooth and hard speeds agr
 #                  there on the calibrated gaits (notebook, session 2); at 1 they differ by 13 %
 
 
-START_FIELDS = (lambda p: p.standing, lambda p: p.pattern.initiation_amplitude,
-                lambda p: p.pattern.initiation_onset, lambda p: p.pattern.initiation_duration,
-                lambda p: p.pattern.initiation_leg)  # not knobs: the standing-start searches'
-
-
 SWING_TRAINABLES = [fit.Trainable(f"extensions.{name}")  # listed in changes.txt where moved
                     for name in ("swing_synergy", "swing_phase", "swing_width")]
 
@@ -585,12 +581,9 @@ def exported_params(u):
 def export(u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`; with
     `start_from` (a set name or file), its standing schedule and initiation pulse
-    (`START_FIELDS`, found by the start-up searches after the walking knobs) are kept."""
-    params = exported_params(u)
-    if start_from is not None:
-        base = sbbw_jax.load_params(start_from)
-        for field in START_FIELDS:
-            params = eqx.tree_at(field, params, field(base))
+    (`shipping.START_FIELDS`, found by the start-up searches after the walking knobs) are
+    kept."""
+    params = shipping.with_start_up(exported_params(u), start_from)
     sbbw_jax.save_params(params, out / "walk.json")
     changes = fit.changes_between(sbbw_jax.paper_params(), params,
                                   fit_walk.trainables(START) + SWING_TRAINABLES)

@@ -3,9 +3,27 @@
 import pathlib
 import shutil
 
+import equinox as eqx
+
 import sbbw_jax
 
 TARGET = pathlib.Path(sbbw_jax.__file__).parent / "data" / "params"
+# A set's start-up: the standing schedule and initiation pulse that the standing-start searches
+# (`search_standing.py`, `search_initiation.py`) find after the walking values.
+START_FIELDS = (lambda p: p.standing, lambda p: p.pattern.initiation_amplitude,
+                lambda p: p.pattern.initiation_onset, lambda p: p.pattern.initiation_duration,
+                lambda p: p.pattern.initiation_leg)
+
+
+def with_start_up(params, start_from):
+    """`params` with the standing schedule and initiation pulse (`START_FIELDS`) of the set
+    `start_from` (a set name or file); `params` itself where `start_from` is None."""
+    if start_from is None:
+        return params
+    base = sbbw_jax.load_params(start_from)
+    for field in START_FIELDS:
+        params = eqx.tree_at(field, params, field(base))
+    return params
 
 
 def ship_set(params_json: pathlib.Path, section: str, name: str = "walk"):

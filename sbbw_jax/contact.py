@@ -10,9 +10,9 @@ is `Config.slip_anchor`:
 - "follow_point" (default): with the point (x_o = x), so a point sticks where it touched down
   or stopped slipping: Eq. 13's x_o, "a location where either heel or toe touches the ground
   initially".
-- "force_matched" (`walk_fow`, `walk_braking` and the sets before session 27 were fitted with
-  it): to where the spring-damper law gives the kinetic force, so sticking resumes without a
-  jump in force. But a point touching down at horizontal speed v (F_y still about 0, so it
+- "force_matched" (the sets shipped before session 28 and the records before session 27 were
+  fitted with it): to where the spring-damper law gives the kinetic force, so sticking resumes
+  without a jump in force. But a point touching down at horizontal speed v (F_y still about 0, so it
   slips for a step) gets its anchor B_gx v / K_gx = 0.1 s x v from where it touched, and is
   pulled that far back once it sticks (5 cm on average, up to 7.9 cm, at the heel strikes of
   the `walk` shipped until session 27).

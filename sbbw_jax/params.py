@@ -51,9 +51,9 @@ class Config(eqx.Module):
       step while a point is between sticking and slipping (the `contact` module says why).
     - `slip_anchor`: where a slipping contact point's anchor x_o goes (`contact` module):
       "follow_point" (default) with the point, so that x_o is where the point touched down
-      (Eq. 13), or "force_matched" where the spring-damper gives the kinetic force (`walk_fow`,
-      `walk_braking` and the records before session 27 were fitted with it; their files say
-      so).
+      (Eq. 13), or "force_matched" where the spring-damper gives the kinetic force (the sets
+      shipped before session 28 and the records before session 27 were fitted with it; their
+      files say so).
     """
 
     dt: float = eqx.field(static=True, default=5e-4)

@@ -14,7 +14,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import search_initiation as si  # noqa: E402
 
-NO_LAUNCH = "walk_braking"  # a shipped set without a launch (`walk` has one since session 27)
+# a set without a launch: the `walk` shipped until session 27 (every shipped set has one since
+# session 28)
+NO_LAUNCH = str(ROOT / "fitting" / "records" / "2026-12-20-walk-force-matched.json")
 
 
 def test_the_sets_own_point_has_no_launch_exactly():

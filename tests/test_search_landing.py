@@ -16,8 +16,9 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax.constants import BFL, TA  # noqa: E402
 
 DT = 0.0005
-RECORD = ROOT / "fitting" / "records" / "2026-12-22-heel-grid-walk-braking.npy"
-BASE = "fitting/records/2026-12-20-walk-force-matched.json"  # as the changes file names it
+RECORD = ROOT / "fitting" / "records" / "2026-12-24-braking-follow-point.npy"
+BASE = "fitting/records/2026-12-24-walk-follow-point-r532.json"  # as the changes file names it
+START_UP = "fitting/records/2026-12-24-braking-follow-point-standing.json"
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
@@ -77,14 +78,23 @@ def test_braking_knobs_set_their_values_and_nothing_else():
 
 
 def test_the_shipped_braking_set_is_its_record_exported(tmp_path):
-    """`walk_braking` is the `walk` set it was searched around (shipped until session 27, with
-    the force-matched slip anchor: `BASE`) with the heel knobs of its record, byte for byte:
-    the command, in its own process (the package's default float32, where this suite runs
-    float64); its changes file lists exactly those values."""
+    """`walk_braking` is the `walk` set it was searched around (a copy of the one shipped in
+    session 27: `BASE`) with the heel knobs of its record and the standing schedule found for
+    it (`START_UP`), byte for byte: the command, in its own process (the package's default
+    float32, where this suite runs float64); its changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
-                    str(RECORD), "--knobs", "heel", "--params", BASE, "--out", str(tmp_path)],
+                    str(RECORD), "--knobs", "heel", "--params", BASE, "--start-from", START_UP,
+                    "--out", str(tmp_path)],
                    check=True, capture_output=True, cwd=ROOT,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
     for exported, shipped in (("walk.json", "walk_braking.json"),
                               ("changes.txt", "walk_braking.changes.txt")):
         assert (tmp_path / exported).read_bytes() == (SHIPPED / shipped).read_bytes()
+
+
+def test_the_torque_term_hinges_each_joint_a_margin_under_point_8s_bound():
+    """Peaks of 100 / 148 / 160 N m (ankle / knee / hip; bounds 250 / 150 / 150, margin 5 N m)
+    cost (148 - 145) / 5 + (160 - 145) / 5 = 3.6; the ankle, far under its bound, nothing."""
+    peaks = {"ankle": 100.0, "knee": 148.0, "hip": 160.0}
+    assert search_landing.torque_excess(peaks) == pytest.approx(3.6, rel=1e-12)
+    assert search_landing.torque_excess({"ankle": 245.0, "knee": 145.0, "hip": 0.0}) == 0.0

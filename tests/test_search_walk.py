@@ -267,8 +267,8 @@ def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
 @pytest.mark.parametrize("name, record, start, slip_anchor", [
     ("walk", "2026-12-24-follow-point-r532.npy", "2026-12-23-follow-point-r511-launch.json",
      "follow_point"),
-    ("walk_fow", "2026-12-12-emg-fow-w5.npy", "2026-12-12-lesion2-init-notshipped.json",
-     "force_matched")])
+    ("walk_fow", "2026-12-24-fow-follow-point-r5.npy", "2026-12-24-fow-follow-point-standing.json",
+     "follow_point")])
 def test_each_shipped_set_is_its_knob_record_exported(name, record, start, slip_anchor,
                                                       tmp_path):
     """The printed structure's set (`walk`) and the extended one's (`walk_fow`) are their

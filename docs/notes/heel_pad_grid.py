@@ -7,9 +7,10 @@ stretch-reflex threshold (`reflex.threshold[ANKLE]`, the onset of TA's presynapt
 `contact.heel_pad[0]` (the heel's vertical stiffness relative to the toe's, 1 as printed) and a
 scale of W_PG[MUSCLE, THR] (the push-off pulse's entry that holds the speed). Prints per triple:
 fell, steady speed [m/s], the peak vertical GRF after 2 s [BW] (issue 3 point 8), the median
-heel-to-toe time [ms] and the P5 features present. `--save TH,H,S OUT.npy` writes the triple's
-set as a unit-cube point of `fitting/search_landing.py --knobs heel`, for its `show` and
-`export`.
+heel-to-toe time [ms], the peak hip torque [N m] (point 8: <= 150), SO's cycle correlation
+with the human EMG over the first 10 s (P7's measure; issue 3 point 4: >= 0.6) and the P5
+features present. `--save TH,H,S OUT.npy` writes the triple's set as a unit-cube point of
+`fitting/search_landing.py --knobs heel`, for its `show` and `export`.
 
 Usage (from the repository root):
   python docs/notes/heel_pad_grid.py [--params walk] [--record KNOBS.npy --knobs braking] \
@@ -33,6 +34,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fitting"))
 sys.path.insert(0, str(ROOT / "experiments"))
 import assess_walk  # noqa: E402
+import p07_emg  # noqa: E402
 import search_landing  # noqa: E402
 
 RUN7 = ROOT / "fitting" / "records" / "2026-12-22-landing-grf-run7.npy"
@@ -48,6 +50,17 @@ def variant(base, threshold: float, heel: float, muscle: int, scale: float):
                        p.pattern.synergy.at[muscle, constants.THR].multiply(scale))
 
 
+def so_correlation(tr: dict, params, seconds: float = 10.0) -> float | None:
+    """SO's P7 correlation over the first `seconds` of trajectory `tr`."""
+    first = {k: v[:int(round(seconds / params.config.dt))] for k, v in tr.items()}
+    profiles = p07_emg.cycle_profiles(first, analysis.plausible_cycles(
+        metrics.gait_metrics(first, params), params))
+    if profiles is None:
+        return None
+    model, human = profiles
+    return p07_emg.pearson(model[constants.SO], human[constants.SO])
+
+
 def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
     """Print one row per (threshold, heel, scale) triple of one vmapped batch of rollouts."""
     triples = [(t, h, s) for t in thresholds for h in heels for s in scales]
@@ -57,7 +70,7 @@ def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
     out = metrics.trajectory_to_numpy(
         jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, start, seconds)))(stacked))
     print("threshold  heel_pad[0]  scale  fell  speed [m/s]  GRF after 2 s [BW]  "
-          "heel-to-toe [ms]  P5 features")
+          "heel-to-toe [ms]  hip [N m]  SO r  P5 features")
     for i, ((t, h, s), p) in enumerate(zip(triples, members)):
         tr = {k: v[i] for k, v in out.items()}
         m = analysis.plausible_cycles(metrics.gait_metrics(tr, p), p)
@@ -67,8 +80,12 @@ def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
         lag = search_landing.landing_measures(tr, p)["toe_lag_s"]
         lag_ms = f"{1e3 * np.median(lag):.1f}" if lag.size else "-"
         grf_bw = "-" if grf is None else f"{grf:.3f}"
+        hip = m["peak_joint_torque_nm"]["hip"]
+        so_r = so_correlation(tr, p)
         print(f"{t:+9.3f}  {h:11.3f}  {s:5.2f}  {'yes' if m['fell'] else 'no':4s}  "
-              f"{speed:>11s}  {grf_bw:>18s}  {lag_ms:>16s}  {', '.join(features) or 'none'}",
+              f"{speed:>11s}  {grf_bw:>18s}  {lag_ms:>16s}  {hip:9.1f}  "
+              f"{'-' if so_r is None else f'{so_r:.3f}':>5s}  "
+              f"{', '.join(features) or 'none'}",
               flush=True)
 
 
