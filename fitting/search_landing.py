@@ -318,18 +318,13 @@ def show(probe: Probe, base, u):
 CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
                   "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad",
-                  # the start-up of `--start-from` (`shipping.START_FIELDS`)
-                  "standing.tonic", "standing.gk", "standing.f2", "standing.reference",
-                  "standing.phase", "standing.lean", "standing.lean_time",
-                  "standing.launch_pitch", "standing.launch_intensity", "standing.launch_time",
-                  "pattern.initiation_amplitude", "pattern.initiation_onset",
-                  "pattern.initiation_duration", "pattern.initiation_leg")
+                  *shipping.START_PATHS)  # the start-up of `--start-from`
 
 
 def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` around `base_name` as `OUT/walk.json` and what
     moved from the base as `OUT/changes.txt`; with `start_from` (a set name or file), its
-    standing schedule and initiation pulse (`shipping.START_FIELDS`) in place of the base's."""
+    standing schedule and initiation pulse (`shipping.START_PATHS`) in place of the base's."""
     base = sbbw_jax.load_params(base_name)
     params = shipping.with_start_up(probe.at(base, u), start_from)
     out.mkdir(parents=True, exist_ok=True)

@@ -581,7 +581,7 @@ def exported_params(u):
 def export(u, out: pathlib.Path, start_from=None):
     """Write the set at unit-cube point `u` as `OUT/walk.json` and its `OUT/changes.txt`; with
     `start_from` (a set name or file), its standing schedule and initiation pulse
-    (`shipping.START_FIELDS`, found by the start-up searches after the walking knobs) are
+    (`shipping.START_PATHS`, found by the start-up searches after the walking knobs) are
     kept."""
     params = shipping.with_start_up(exported_params(u), start_from)
     sbbw_jax.save_params(params, out / "walk.json")
