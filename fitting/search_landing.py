@@ -26,13 +26,18 @@ batch: 10 if it falls, else its speed's difference from hard mode's past 1.5 % p
 `--lesion-weight W` adds W per lesioned copy (no COM loop, trunk loop x0.3: issue 3 point 9, in
 the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up at 10 s);
 `--torque-weight W` adds W x each joint's peak torque past `TORQUE_MARGIN_NM` under point 8's
-bound (`assess_walk.TORQUE_BOUNDS_NM`) [per `TORQUE_MARGIN_NM`].
+bound (`assess_walk.TORQUE_BOUNDS_NM`) [per `TORQUE_MARGIN_NM`]; `--slow-weight W` adds W x the
+fraction of the first `search_walk.VARIANT_SECONDS` that the slow variant (issue 3 point 3: f_PG
+0.8, eta_PG 0.9, from its own walking start, in the same batch) is down (`search_walk.slow_term`).
+`--hold NAME,...` keeps the named knobs at the base's values (session 29: the FOW pulse's centre
+and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it are searched).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
       [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] [--smooth-weight W] \
-      [--lesion-weight W] [--torque-weight W] [--grf-limit BW]
+      [--lesion-weight W] [--torque-weight W] [--slow-weight W] [--grf-limit BW] \
+      [--hold NAME,...]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -56,6 +61,7 @@ sys.path.insert(0, str(ROOT / "experiments"))
 import assess_walk  # noqa: E402
 import cma_stage  # noqa: E402
 import p06_grf  # noqa: E402
+import search_walk  # noqa: E402
 import shipping  # noqa: E402
 
 STEADY_S = 4.0  # s: landings after this are scored
@@ -97,17 +103,24 @@ LOCK_WEIGHT = 0.2
 
 
 class Probe:
-    """The searched knobs (a `KNOB_SETS` entry) and the cost's settings."""
+    """The searched knobs (a `KNOB_SETS` entry less those named in `hold`, which keep the base's
+    values) and the cost's settings."""
 
     def __init__(self, knobs: str = "printed", seconds: float = 12.0, flat_weight: float = 0.0,
                  biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
                  lesion_weight: float = 0.0, grf_limit: float = 1.5,
-                 torque_weight: float = 0.0):
-        self.name, self.knobs = knobs, KNOB_SETS[knobs]
+                 torque_weight: float = 0.0, hold: tuple[str, ...] = (),
+                 slow_weight: float = 0.0):
+        unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
+        if unknown:
+            raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
+                             f"{[k[0] for k in KNOB_SETS[knobs]]}")
+        self.name, self.hold = knobs, tuple(hold)
+        self.knobs = [k for k in KNOB_SETS[knobs] if k[0] not in hold]
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
-        self.torque_weight = torque_weight
+        self.torque_weight, self.slow_weight = torque_weight, slow_weight
         self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel") else 0.0
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
@@ -255,18 +268,23 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         copies = [lesioned_copies(p) for p in members] if probe.lesion_weight else []
         lesioned = [(c[i], starts[0]) for i in range(len(POINT9_LESIONS)) for c in copies]
         stack = lambda *x: jnp.stack(x)  # noqa: E731
-        both = runs + lesioned
+        slow = [search_walk.slow_params(p) for p in members] if probe.slow_weight else []
+        both = runs + lesioned + [(p, sbbw_jax.initial_state(p, "walking")) for p in slow]
         out = metrics.trajectory_to_numpy(batched(jax.tree.map(stack, *[p for p, _ in both]),
                                                   jax.tree.map(stack, *[s for _, s in both])))
         scored = [score(probe, {k: v[i] for k, v in out.items()}, p, stop_limit)
                   for i, (p, _) in enumerate(runs)]
         costs = np.array([c for c, _ in scored]).reshape(-1, len(members)).max(axis=0)
         if probe.lesion_weight:
-            down = out["status"][len(runs):] != 0
+            down = out["status"][len(runs):len(runs) + len(lesioned)] != 0
             fall_s = np.where(down.any(axis=1), down.argmax(axis=1) * base.config.dt,
                               probe.seconds)
             survived = np.clip((fall_s - LESION_FALL_S + 2.0) / 2.0, 0.0, 1.0)
             costs = costs + probe.lesion_weight * survived.reshape(len(POINT9_LESIONS), -1).sum(0)
+        if probe.slow_weight:
+            window = out["status"][len(both) - len(slow):, :int(round(
+                search_walk.VARIANT_SECONDS / base.config.dt))]
+            costs = costs + probe.slow_weight * search_walk.slow_term((window == 0).mean(axis=1))
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
         if probe.smooth_weight:
             hard_speed = [m.get("speed_mps") for _, m in scored[:len(members)]]
@@ -329,11 +347,13 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     params = shipping.with_start_up(probe.at(base, u), start_from)
     out.mkdir(parents=True, exist_ok=True)
     sbbw_jax.save_params(params, out / "walk.json")
+    held = f" --hold {','.join(probe.hold)}" if probe.hold else ""
     changes = fit.changes_between(base, params, [fit.Trainable(f) for f in CHANGED_FIELDS])
     (out / "changes.txt").write_text(
         f"Values moved from the set '{base_name}' by fitting/search_landing.py "
-        f"(--knobs {probe.name}; the\nruns of docs/notes/2026-12-12-emg.md, sessions 19-20 and "
-        f"28); every other value is '{base_name}''s.\n\n" + fit.format_changes(changes) + "\n")
+        f"(--knobs {probe.name}{held}; the\nruns of docs/notes/2026-12-12-emg.md, sessions "
+        f"19-20 and 28-29); every other value is '{base_name}''s.\n\n"
+        + fit.format_changes(changes) + "\n")
     return params
 
 
@@ -357,15 +377,19 @@ def main(argv=None):
     parser.add_argument("--smooth-weight", type=float, default=0.0)
     parser.add_argument("--lesion-weight", type=float, default=0.0)
     parser.add_argument("--torque-weight", type=float, default=0.0)
+    parser.add_argument("--slow-weight", type=float, default=0.0)
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
+    parser.add_argument("--hold", default="", metavar="NAME,...",
+                        help="knobs of --knobs kept at the base's values (not searched)")
     parser.add_argument("--start-from", metavar="SET",
                         help="export: the standing schedule and initiation pulse of this set")
     parser.add_argument("--out", default="fitting/out/landing",
                         help="export: the folder of walk.json and changes.txt")
     args = parser.parse_args(argv)
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
-                  args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight)
+                  args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
+                  tuple(filter(None, args.hold.split(","))), args.slow_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

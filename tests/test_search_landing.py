@@ -16,9 +16,15 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax.constants import BFL, TA  # noqa: E402
 
 DT = 0.0005
-RECORD = ROOT / "fitting" / "records" / "2026-12-24-braking-follow-point.npy"
-BASE = "fitting/records/2026-12-24-walk-follow-point-r532.json"  # as the changes file names it
-START_UP = "fitting/records/2026-12-24-braking-follow-point-standing.json"
+# Each landing-searched set: (name, knob record, --hold, base, start-up), paths as its changes
+# file names them.
+RECORDS = "fitting/records/2026-12-24-"
+EXPORTS = [
+    ("walk_braking", RECORDS + "braking-follow-point.npy", "",
+     RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
+    ("walk_fow", RECORDS + "fow-landing-land6.npy", "swing_phase,swing_width",
+     RECORDS + "fow-gm4-f8.json", RECORDS + "fow-landing-standing.json"),
+]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
@@ -77,18 +83,35 @@ def test_braking_knobs_set_their_values_and_nothing_else():
     np.testing.assert_array_equal(np.asarray(p.muscles.k_pass), np.asarray(base.muscles.k_pass))
 
 
-def test_the_shipped_braking_set_is_its_record_exported(tmp_path):
-    """`walk_braking` is the `walk` set it was searched around (a copy of the one shipped in
-    session 27: `BASE`) with the heel knobs of its record and the standing schedule found for
-    it (`START_UP`), byte for byte: the command, in its own process (the package's default
-    float32, where this suite runs float64); its changes file lists exactly those values."""
+def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
+    """`hold` drops the named knobs from the searched point, so the base's FOW pulse timing
+    stays as it is while the other knobs move; a name outside the knob set is an error."""
+    base = sbbw_jax.load_params("walk_fow")
+    probe = search_landing.Probe("heel", hold=("swing_phase", "swing_width"))
+    assert len(probe.knobs) == len(search_landing.KNOB_SETS["heel"]) - 2
+    p = probe.at(base, np.full(len(probe.knobs), 0.3))
+    assert float(p.extensions.swing_phase) == float(base.extensions.swing_phase)
+    assert float(p.extensions.swing_width) == float(base.extensions.swing_width)
+    assert float(p.contact.heel_pad[0]) == pytest.approx(0.5 + 0.3 * 0.7, rel=1e-6)
+    with pytest.raises(ValueError, match="hold: \\['swing_GM'\\] not among the 'heel' knobs"):
+        search_landing.Probe("heel", hold=("swing_GM",))
+
+
+@pytest.mark.parametrize("name, record, hold, base, start_up", EXPORTS)
+def test_each_landing_searched_set_is_its_record_exported(name, record, hold, base, start_up,
+                                                          tmp_path):
+    """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
+    `walk_fow` (its FOW-GM refinement f8 with the heel knobs, the FOW pulse's timing held) are
+    their records exported with the standing schedule found for each, byte for byte: the
+    command, in its own process (the package's default float32, where this suite runs
+    float64); the changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
-                    str(RECORD), "--knobs", "heel", "--params", BASE, "--start-from", START_UP,
-                    "--out", str(tmp_path)],
+                    record, "--knobs", "heel", "--hold", hold, "--params", base,
+                    "--start-from", start_up, "--out", str(tmp_path)],
                    check=True, capture_output=True, cwd=ROOT,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
-    for exported, shipped in (("walk.json", "walk_braking.json"),
-                              ("changes.txt", "walk_braking.changes.txt")):
+    for exported, shipped in (("walk.json", f"{name}.json"),
+                              ("changes.txt", f"{name}.changes.txt")):
         assert (tmp_path / exported).read_bytes() == (SHIPPED / shipped).read_bytes()
 
 

@@ -264,24 +264,24 @@ def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
     assert float(search_walk.radius_term(p)) == search_walk.RADIUS_FALLEN * 4
 
 
-@pytest.mark.parametrize("name, record, start, slip_anchor", [
-    ("walk", "2026-12-24-follow-point-r532.npy", "2026-12-23-follow-point-r511-launch.json",
-     "follow_point"),
-    ("walk_fow", "2026-12-24-fow-follow-point-r5.npy", "2026-12-24-fow-follow-point-standing.json",
-     "follow_point")])
-def test_each_shipped_set_is_its_knob_record_exported(name, record, start, slip_anchor,
-                                                      tmp_path):
-    """The printed structure's set (`walk`) and the extended one's (`walk_fow`) are their
-    knob records exported with the standing schedule, initiation pulse and launch of their
-    start-up searches (search_walk's docstring) and the slip anchor they were fitted with,
-    byte for byte: the command, in its own process (the package's default float32, where this
-    suite runs float64)."""
+@pytest.mark.parametrize("record, start, exported", [
+    ("2026-12-24-follow-point-r532.npy", "2026-12-23-follow-point-r511-launch.json",
+     SHIPPED / "walk.json"),
+    ("2026-12-24-fow-gm4-f8.npy", "2026-12-24-fow-follow-point-standing.json",
+     RECORDS / "2026-12-24-fow-gm4-f8.json")])
+def test_each_knob_record_is_exported_byte_for_byte(record, start, exported, tmp_path):
+    """The printed structure's set (`walk`) and the base of the extended one (`walk_fow`'s
+    FOW-GM refinement f8, which `fitting/search_landing.py` then searched the landing knobs
+    around: test_search_landing) are their knob records exported with the standing schedule,
+    initiation pulse and launch of their start-up searches (search_walk's docstring) and Eq.
+    13's slip anchor, byte for byte: the command, in its own process (the package's default
+    float32, where this suite runs float64)."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_walk.py"), "--export",
                     str(RECORDS / record), "--start-from", str(RECORDS / start),
-                    "--slip-anchor", slip_anchor, "--out", str(tmp_path)], check=True,
+                    "--slip-anchor", "follow_point", "--out", str(tmp_path)], check=True,
                    capture_output=True,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
-    assert (tmp_path / "walk.json").read_bytes() == (SHIPPED / f"{name}.json").read_bytes()
+    assert (tmp_path / "walk.json").read_bytes() == exported.read_bytes()
 
 
 def test_a_record_without_the_fow_knobs_leaves_the_swing_synergy_as_printed():
