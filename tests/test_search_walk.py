@@ -267,15 +267,15 @@ def test_radius_term_hinges_each_section_past_the_target(monkeypatch):
 @pytest.mark.parametrize("record, start, exported", [
     ("2026-12-24-follow-point-r532.npy", "2026-12-23-follow-point-r511-launch.json",
      SHIPPED / "walk.json"),
-    ("2026-12-24-fow-gm4-f8.npy", "2026-12-24-fow-follow-point-standing.json",
-     RECORDS / "2026-12-24-fow-gm4-f8.json")])
+    ("2026-12-24-fow-gm4-ip4-f9.npy", "2026-12-24-fow-follow-point-standing.json",
+     RECORDS / "2026-12-24-fow-gm4-ip4-f9.json")])
 def test_each_knob_record_is_exported_byte_for_byte(record, start, exported, tmp_path):
-    """The printed structure's set (`walk`) and the base of the extended one (`walk_fow`'s
-    FOW-GM refinement f8, which `fitting/search_landing.py` then searched the landing knobs
-    around: test_search_landing) are their knob records exported with the standing schedule,
-    initiation pulse and launch of their start-up searches (search_walk's docstring) and Eq.
-    13's slip anchor, byte for byte: the command, in its own process (the package's default
-    float32, where this suite runs float64)."""
+    """The printed structure's set (`walk`) and the base of the extended one (`walk_fow`'s EMG
+    refinement f9, GM and IP weighted, around which `fitting/search_landing.py` then searched
+    the landing knobs: test_search_landing) are their knob records exported with the
+    standing schedule, initiation pulse and launch of their start-up searches (search_walk's
+    docstring) and Eq. 13's slip anchor, byte for byte: the command, in its own process (the
+    package's default float32, where this suite runs float64)."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_walk.py"), "--export",
                     str(RECORDS / record), "--start-from", str(RECORDS / start),
                     "--slip-anchor", "follow_point", "--out", str(tmp_path)], check=True,
