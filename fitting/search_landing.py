@@ -31,13 +31,17 @@ fraction of the first `search_walk.VARIANT_SECONDS` that the slow variant (issue
 0.8, eta_PG 0.9, from its own walking start, in the same batch) is down (`search_walk.slow_term`).
 `--hold NAME,...` keeps the named knobs at the base's values (session 29: the FOW pulse's centre
 and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it are searched).
+`--emg-weight W` adds W x the shortfall of each of `EMG_SCORED`'s cycle correlations (P7's r,
+`experiments/p07_emg.py`, of the rollout's analysed cycles) below `fit_walk.EMG_TARGET_R`
+[per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives with the landing's knobs
+(session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
-      [--knobs printed|fow|braking|heel] [--seconds 12] [--start KNOBS.npy] [--flat-weight W] \
-      [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] [--smooth-weight W] \
-      [--lesion-weight W] [--torque-weight W] [--slow-weight W] [--grf-limit BW] \
-      [--hold NAME,...]
+      [--knobs printed|fow|braking|heel|heel_ip] [--seconds 12] [--start KNOBS.npy] \
+      [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] \
+      [--smooth-weight W] [--lesion-weight W] [--torque-weight W] [--slow-weight W] \
+      [--grf-limit BW] [--hold NAME,...] [--emg-weight W]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -53,14 +57,16 @@ import numpy as np
 
 import sbbw_jax
 from sbbw_jax import analysis, body, fit, metrics, sweep
-from sbbw_jax.constants import ANKLE, BFL, GC, RET, SO, TA, THR
+from sbbw_jax.constants import ANKLE, BFL, GC, IP, MUSCLES, REG, RET, SO, TA, THR
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fitting"))
 sys.path.insert(0, str(ROOT / "experiments"))
 import assess_walk  # noqa: E402
 import cma_stage  # noqa: E402
+import fit_walk  # noqa: E402
 import p06_grf  # noqa: E402
+import p07_emg  # noqa: E402
 import search_walk  # noqa: E402
 import shipping  # noqa: E402
 
@@ -68,6 +74,9 @@ STEADY_S = 4.0  # s: landings after this are scored
 ANKLE_MIN_DEG = -5.0
 SLAP_SPEED = metrics.SLAP_SPEED  # rad/s
 TORQUE_MARGIN_NM = 5.0  # the torque term's hinge sits this far under point 8's bounds
+# The muscles of `--emg-weight`: point 4's less BFS, whose row no knob meets with a heel-first
+# landing (docs/notes/2026-12-12-emg.md, session 25).
+EMG_SCORED = ("GM", "SO", "IP")
 
 # (name, getter, index, lower, upper) of each searched value, in a unit cube.
 KNOBS = [
@@ -97,8 +106,18 @@ BRAKING_KNOBS = FOW_KNOBS + [("swing_BFL", lambda p: p.extensions.swing_synergy,
 # 1 as printed; the softer heel pad of issue 3's extensions), which lowers the landing's GRF
 # peak but, alone, slows the walk (session 20 notes).
 HEEL_KNOBS = [("heel_K", lambda p: p.contact.heel_pad, 0, 0.5, 1.2)]
+# "heel_ip" adds IP's drives: its tonic level, its REG (mid-stance) and RET (swing) entries of
+# W_PG and its share of the trunk loop's output (`cerebellum.distribution[IP, 1]`), which set
+# the mid-stance plateau that holds IP's point-4 r under 0.6 (session 29's f9).
+IP_KNOBS = [
+    ("tonic_IP", lambda p: p.motor.tonic, IP, 0.0, 0.3),
+    ("W_IP_REG", lambda p: p.pattern.synergy, (IP, REG), 0.0, 0.3),
+    ("W_IP_RET", lambda p: p.pattern.synergy, (IP, RET), 0.1, 0.5),
+    ("trunk_IP", lambda p: p.cerebellum.distribution, (IP, 1), 0.0, 8.0),
+]
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
-             "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS}
+             "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS,
+             "heel_ip": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS}
 LOCK_WEIGHT = 0.2
 
 
@@ -110,7 +129,7 @@ class Probe:
                  biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
                  lesion_weight: float = 0.0, grf_limit: float = 1.5,
                  torque_weight: float = 0.0, hold: tuple[str, ...] = (),
-                 slow_weight: float = 0.0):
+                 slow_weight: float = 0.0, emg_weight: float = 0.0):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -121,7 +140,8 @@ class Probe:
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
         self.torque_weight, self.slow_weight = torque_weight, slow_weight
-        self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel") else 0.0
+        self.emg_weight = emg_weight
+        self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel", "heel_ip") else 0.0
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
 
@@ -177,6 +197,20 @@ def torque_excess(peaks: dict) -> float:
                for joint, bound in assess_walk.TORQUE_BOUNDS_NM.items()) / TORQUE_MARGIN_NM
 
 
+def emg_correlations(tr: dict, m: dict) -> dict:
+    """P7's cycle correlation r of each of `EMG_SCORED` (-1 where it is undefined) of a
+    trajectory `tr` and its `m = gait_metrics` with cycles."""
+    model, human = p07_emg.cycle_profiles(tr, m)
+    r = {name: p07_emg.pearson(model[MUSCLES.index(name)], human[MUSCLES.index(name)])
+         for name in EMG_SCORED}
+    return {name: -1.0 if v is None else v for name, v in r.items()}
+
+
+def emg_shortfall(r: dict) -> float:
+    """Sum of each r's shortfall below `fit_walk.EMG_TARGET_R`, per 0.05."""
+    return sum(max(fit_walk.EMG_TARGET_R - v, 0.0) for v in r.values()) / 0.05
+
+
 def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dict]:
     """(cost, measures) of one trajectory."""
     m = analysis.plausible_cycles(metrics.gait_metrics(tr, params), params)
@@ -213,15 +247,20 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "biphasic": sum(5.0 if v is None else hinge(1.05 - v) / 0.05 for v in peaks),
         "torque": torque_excess(m["peak_joint_torque_nm"]),
     }
+    r = emg_correlations(tr, m) if probe.emg_weight else {}
+    if r:
+        out["emg"] = emg_shortfall(r)
     weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
                "stance": 3, "double": 3, "heel_first": 10, "trunk": 5, "regularity": 5,
                "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
-               "biphasic": probe.biphasic_weight, "torque": probe.torque_weight}
+               "biphasic": probe.biphasic_weight, "torque": probe.torque_weight,
+               "emg": probe.emg_weight}
     cost = sum(weights[k] * v for k, v in out.items())
     out.update(speed_mps=m["speed_mps"], grf_bw=grf, on_stop=on_stop,
                slap_fraction=float((land["lowering"] > SLAP_SPEED).mean()),
                flat_fraction=float((land["toe_lag_s"] < metrics.FLAT_GAP_S).mean()),
-               ankle_mean_deg=float(land["ankle_deg"].mean()), grf_peaks_bw=peaks)
+               ankle_mean_deg=float(land["ankle_deg"].mean()), grf_peaks_bw=peaks,
+               **{f"r_{name}": v for name, v in r.items()})
     return float(cost), out
 
 
@@ -336,6 +375,7 @@ def show(probe: Probe, base, u):
 CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
                   "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad",
+                  "cerebellum.distribution",
                   *shipping.START_PATHS)  # the start-up of `--start-from`
 
 
@@ -378,6 +418,7 @@ def main(argv=None):
     parser.add_argument("--lesion-weight", type=float, default=0.0)
     parser.add_argument("--torque-weight", type=float, default=0.0)
     parser.add_argument("--slow-weight", type=float, default=0.0)
+    parser.add_argument("--emg-weight", type=float, default=0.0)
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
@@ -389,7 +430,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
                   args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
-                  tuple(filter(None, args.hold.split(","))), args.slow_weight)
+                  tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

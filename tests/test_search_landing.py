@@ -13,7 +13,7 @@ sys.path.insert(0, str(ROOT / "fitting"))
 import search_landing  # noqa: E402
 
 import sbbw_jax  # noqa: E402
-from sbbw_jax.constants import BFL, TA  # noqa: E402
+from sbbw_jax.constants import BFL, IP, TA  # noqa: E402
 
 DT = 0.0005
 # Each landing-searched set: (name, knob record, --hold, base, start-up), paths as its changes
@@ -81,6 +81,33 @@ def test_braking_knobs_set_their_values_and_nothing_else():
     np.testing.assert_allclose(w, expected, rtol=1e-6)
     np.testing.assert_array_equal(np.asarray(p.cerebellum.gk), np.asarray(base.cerebellum.gk))
     np.testing.assert_array_equal(np.asarray(p.muscles.k_pass), np.asarray(base.muscles.k_pass))
+
+
+def test_ip_knobs_write_ips_drives_only():
+    """`heel_ip`'s last four knobs write IP's tonic level, its REG and RET entries of W_PG and
+    its trunk-loop share, and no other muscle's."""
+    probe = search_landing.Probe("heel_ip")
+    base = sbbw_jax.load_params("walk_fow")
+    u = probe.unit(base)
+    u[-4:] = 1.0  # each IP knob at its upper bound
+    p = probe.at(base, u)
+    assert float(p.motor.tonic[IP]) == pytest.approx(0.3, rel=1e-6)
+    np.testing.assert_allclose(np.asarray(p.pattern.synergy)[IP], [0.3, 0.0, 0.5, 0.0],
+                               rtol=1e-6)
+    assert float(p.cerebellum.distribution[IP, 1]) == pytest.approx(8.0, rel=1e-6)
+    for field in (lambda q: q.motor.tonic, lambda q: q.pattern.synergy,
+                  lambda q: q.cerebellum.distribution):
+        others = np.delete(np.asarray(field(p)), IP, axis=0)
+        np.testing.assert_allclose(others, np.delete(np.asarray(field(base)), IP, axis=0),
+                                   rtol=1e-6)
+
+
+def test_the_emg_term_sums_each_muscles_shortfall_under_the_target():
+    """r 0.70 / 0.60 / 0.55 against `fit_walk.EMG_TARGET_R` 0.65 fall short by 0, 0.05 and
+    0.10: 3 units of 0.05; an undefined r counts as -1."""
+    assert search_landing.emg_shortfall({"GM": 0.70, "SO": 0.60, "IP": 0.55}) == \
+        pytest.approx(3.0, rel=1e-9)
+    assert search_landing.emg_shortfall({"GM": -1.0}) == pytest.approx(33.0, rel=1e-9)
 
 
 def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
