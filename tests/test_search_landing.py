@@ -16,13 +16,13 @@ import sbbw_jax  # noqa: E402
 from sbbw_jax.constants import BFL, IP, TA  # noqa: E402
 
 DT = 0.0005
-# Each landing-searched set: (name, knob record, --hold, base, start-up), paths as its changes
-# file names them.
+# Each landing-searched set: (name, knob record, --knobs, --hold, base, start-up), paths as its
+# changes file names them.
 RECORDS = "fitting/records/2026-12-24-"
 EXPORTS = [
-    ("walk_braking", RECORDS + "braking-follow-point.npy", "",
+    ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-land7.npy", "swing_phase,swing_width",
+    ("walk_fow", RECORDS + "fow-landing-land8.npy", "heel_ip", "swing_phase,swing_width",
      RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-landing-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
@@ -124,16 +124,16 @@ def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
         search_landing.Probe("heel", hold=("swing_GM",))
 
 
-@pytest.mark.parametrize("name, record, hold, base, start_up", EXPORTS)
-def test_each_landing_searched_set_is_its_record_exported(name, record, hold, base, start_up,
-                                                          tmp_path):
+@pytest.mark.parametrize("name, record, knobs, hold, base, start_up", EXPORTS)
+def test_each_landing_searched_set_is_its_record_exported(name, record, knobs, hold, base,
+                                                          start_up, tmp_path):
     """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
-    `walk_fow` (its EMG refinement f9 with the heel knobs, the FOW pulse's timing held) are
+    `walk_fow` (its EMG refinement f9 with the heel and IP knobs, the FOW pulse's timing held) are
     their records exported with the standing schedule found for each, byte for byte: the
     command, in its own process (the package's default float32, where this suite runs
     float64); the changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
-                    record, "--knobs", "heel", "--hold", hold, "--params", base,
+                    record, "--knobs", knobs, "--hold", hold, "--params", base,
                     "--start-from", start_up, "--out", str(tmp_path)],
                    check=True, capture_output=True, cwd=ROOT,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
