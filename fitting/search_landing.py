@@ -31,17 +31,18 @@ fraction of the first `search_walk.VARIANT_SECONDS` that the slow variant (issue
 0.8, eta_PG 0.9, from its own walking start, in the same batch) is down (`search_walk.slow_term`).
 `--hold NAME,...` keeps the named knobs at the base's values (session 29: the FOW pulse's centre
 and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it are searched).
-`--emg-weight W` adds W x the shortfall of each of `EMG_SCORED`'s cycle correlations (P7's r,
-`experiments/p07_emg.py`, of the rollout's analysed cycles) below `fit_walk.EMG_TARGET_R`
-[per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives with the landing's knobs
-(session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md).
+`--emg-weight W` adds W x the shortfall of each of `EMG_SCORED`'s (or `--emg-muscles`') cycle
+correlations (P7's r, `experiments/p07_emg.py`, of the rollout's analysed cycles) below
+`fit_walk.EMG_TARGET_R` [per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives
+with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md)
+and `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
-      [--knobs printed|fow|braking|heel|heel_ip] [--seconds 12] [--start KNOBS.npy] \
+      [--knobs printed|fow|braking|heel|heel_ip|heel_bfs] [--seconds 12] [--start KNOBS.npy] \
       [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] \
       [--smooth-weight W] [--lesion-weight W] [--torque-weight W] [--slow-weight W] \
-      [--grf-limit BW] [--hold NAME,...] [--emg-weight W]
+      [--grf-limit BW] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -57,7 +58,7 @@ import numpy as np
 
 import sbbw_jax
 from sbbw_jax import analysis, body, fit, metrics, sweep
-from sbbw_jax.constants import ANKLE, BFL, GC, IP, MUSCLES, REG, RET, SO, TA, THR
+from sbbw_jax.constants import ANKLE, BFL, BFS, GC, IP, KNEE, MUSCLES, REG, RET, SO, TA, THR
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fitting"))
@@ -74,8 +75,9 @@ STEADY_S = 4.0  # s: landings after this are scored
 ANKLE_MIN_DEG = -5.0
 SLAP_SPEED = metrics.SLAP_SPEED  # rad/s
 TORQUE_MARGIN_NM = 5.0  # the torque term's hinge sits this far under point 8's bounds
-# The muscles of `--emg-weight`: point 4's less BFS, whose row no knob meets with a heel-first
-# landing (docs/notes/2026-12-12-emg.md, session 25).
+# The muscles of `--emg-weight` by default: point 4's less BFS, whose row no knob of `walk` or
+# `walk_braking` meets with a heel-first landing (docs/notes/2026-12-12-emg.md, session 25);
+# `--emg-muscles` names others.
 EMG_SCORED = ("GM", "SO", "IP")
 
 # (name, getter, index, lower, upper) of each searched value, in a unit cube.
@@ -115,9 +117,18 @@ IP_KNOBS = [
     ("W_IP_RET", lambda p: p.pattern.synergy, (IP, RET), 0.1, 0.5),
     ("trunk_IP", lambda p: p.cerebellum.distribution, (IP, 1), 0.0, 8.0),
 ]
+# "heel_bfs" adds the two weights that drive BFS negative in terminal swing, over Perry's BFS
+# box: the knee -> BFS presynaptic inhibition (Eq. 18's rho, 2 as printed) and the COM
+# channel's BFS weight (-5 as printed); on `walk_fow` rho x0.2 still lands heel first with BFS's
+# point-4 r 0.39 (session 31).
+BFS_KNOBS = [
+    ("rho_BFS", lambda p: p.reflex.weights, (BFS, KNEE), 0.0, 2.5),
+    ("com_BFS", lambda p: p.cerebellum.distribution, (BFS, 0), -6.0, 0.0),
+]
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
              "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS,
-             "heel_ip": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS}
+             "heel_ip": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS,
+             "heel_bfs": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS}
 LOCK_WEIGHT = 0.2
 
 
@@ -129,7 +140,8 @@ class Probe:
                  biphasic_weight: float = 0.0, smooth_weight: float = 0.0,
                  lesion_weight: float = 0.0, grf_limit: float = 1.5,
                  torque_weight: float = 0.0, hold: tuple[str, ...] = (),
-                 slow_weight: float = 0.0, emg_weight: float = 0.0):
+                 slow_weight: float = 0.0, emg_weight: float = 0.0,
+                 emg_muscles: tuple[str, ...] = EMG_SCORED):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -140,8 +152,11 @@ class Probe:
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
         self.torque_weight, self.slow_weight = torque_weight, slow_weight
-        self.emg_weight = emg_weight
-        self.lock_weight = LOCK_WEIGHT if knobs in ("braking", "heel", "heel_ip") else 0.0
+        unknown = set(emg_muscles) - set(MUSCLES)
+        if unknown:
+            raise ValueError(f"emg_muscles: {sorted(unknown)} not among {MUSCLES}")
+        self.emg_weight, self.emg_muscles = emg_weight, tuple(emg_muscles)
+        self.lock_weight = 0.0 if knobs in ("printed", "fow") else LOCK_WEIGHT
         self.lower = np.array([k[3] for k in self.knobs])
         self.upper = np.array([k[4] for k in self.knobs])
 
@@ -197,12 +212,12 @@ def torque_excess(peaks: dict) -> float:
                for joint, bound in assess_walk.TORQUE_BOUNDS_NM.items()) / TORQUE_MARGIN_NM
 
 
-def emg_correlations(tr: dict, m: dict) -> dict:
-    """P7's cycle correlation r of each of `EMG_SCORED` (-1 where it is undefined) of a
+def emg_correlations(tr: dict, m: dict, muscles=EMG_SCORED) -> dict:
+    """P7's cycle correlation r of each of `muscles` (-1 where it is undefined) of a
     trajectory `tr` and its `m = gait_metrics` with cycles."""
     model, human = p07_emg.cycle_profiles(tr, m)
     r = {name: p07_emg.pearson(model[MUSCLES.index(name)], human[MUSCLES.index(name)])
-         for name in EMG_SCORED}
+         for name in muscles}
     return {name: -1.0 if v is None else v for name, v in r.items()}
 
 
@@ -247,7 +262,7 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "biphasic": sum(5.0 if v is None else hinge(1.05 - v) / 0.05 for v in peaks),
         "torque": torque_excess(m["peak_joint_torque_nm"]),
     }
-    r = emg_correlations(tr, m) if probe.emg_weight else {}
+    r = emg_correlations(tr, m, probe.emg_muscles) if probe.emg_weight else {}
     if r:
         out["emg"] = emg_shortfall(r)
     weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
@@ -419,6 +434,8 @@ def main(argv=None):
     parser.add_argument("--torque-weight", type=float, default=0.0)
     parser.add_argument("--slow-weight", type=float, default=0.0)
     parser.add_argument("--emg-weight", type=float, default=0.0)
+    parser.add_argument("--emg-muscles", default=",".join(EMG_SCORED), metavar="NAME,...",
+                        help="the muscles whose r --emg-weight scores")
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
@@ -430,7 +447,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
                   args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
-                  tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight)
+                  tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight,
+                  tuple(filter(None, args.emg_muscles.split(","))))
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

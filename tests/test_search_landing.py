@@ -13,7 +13,7 @@ sys.path.insert(0, str(ROOT / "fitting"))
 import search_landing  # noqa: E402
 
 import sbbw_jax  # noqa: E402
-from sbbw_jax.constants import BFL, IP, TA  # noqa: E402
+from sbbw_jax.constants import BFL, BFS, IP, KNEE, TA  # noqa: E402
 
 DT = 0.0005
 # Each landing-searched set: (name, knob record, --knobs, --hold, base, start-up), paths as its
@@ -100,6 +100,25 @@ def test_ip_knobs_write_ips_drives_only():
         others = np.delete(np.asarray(field(p)), IP, axis=0)
         np.testing.assert_allclose(others, np.delete(np.asarray(field(base)), IP, axis=0),
                                    rtol=1e-6)
+
+
+def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
+    """`heel_bfs`'s last two knobs set rho (`reflex.weights[BFS, knee]`) and the COM channel's
+    BFS weight, at their lower bounds here; every other entry of both matrices stays; an
+    unknown EMG muscle is refused by name."""
+    probe = search_landing.Probe("heel_bfs")
+    base = sbbw_jax.load_params("walk_fow")
+    u = probe.unit(base)
+    u[-2:] = 0.0
+    p = probe.at(base, u)
+    assert float(p.reflex.weights[BFS, KNEE]) == 0.0
+    assert float(p.cerebellum.distribution[BFS, 0]) == pytest.approx(-6.0, rel=1e-6)
+    for field, index in ((lambda q: q.reflex.weights, (BFS, KNEE)),
+                         (lambda q: q.cerebellum.distribution, (BFS, 0))):
+        moved = np.asarray(field(p)) != np.asarray(field(base))
+        assert moved.sum() == 1 and moved[index]
+    with pytest.raises(ValueError, match="emg_muscles: \\['BF'\\] not among"):
+        search_landing.Probe("heel_bfs", emg_muscles=("GM", "BF"))
 
 
 def test_the_emg_term_sums_each_muscles_shortfall_under_the_target():
