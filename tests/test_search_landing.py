@@ -22,7 +22,7 @@ RECORDS = "fitting/records/2026-12-24-"
 EXPORTS = [
     ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-land8.npy", "heel_ip", "swing_phase,swing_width",
+    ("walk_fow", RECORDS + "fow-landing-bfs6.npy", "heel_bfs", "swing_phase,swing_width",
      RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-landing-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
@@ -147,8 +147,8 @@ def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
 def test_each_landing_searched_set_is_its_record_exported(name, record, knobs, hold, base,
                                                           start_up, tmp_path):
     """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
-    `walk_fow` (its EMG refinement f9 with the heel and IP knobs, the FOW pulse's timing held) are
-    their records exported with the standing schedule found for each, byte for byte: the
+    `walk_fow` (its EMG refinement f9 with the heel, IP and BFS knobs, the FOW pulse's timing
+    held) are their records exported with the standing schedule found for each, byte for byte: the
     command, in its own process (the package's default float32, where this suite runs
     float64); the changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
