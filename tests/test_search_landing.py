@@ -23,7 +23,7 @@ EXPORTS = [
     ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
     ("walk_fow", RECORDS + "fow-landing-bfs6.npy", "heel_bfs", "swing_phase,swing_width",
-     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-landing-standing.json"),
+     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-bfs6-launch-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
