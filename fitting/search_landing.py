@@ -40,7 +40,8 @@ and `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (sess
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel|heel_ip|heel_bfs] [--seconds 12] [--start KNOBS.npy] \
-      [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--biphasic-weight W] \
+      [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--robust-heel D] \
+      [--biphasic-weight W] \
       [--smooth-weight W] [--lesion-weight W] [--torque-weight W] [--slow-weight W] \
       [--grf-limit BW] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
@@ -297,7 +298,14 @@ def lower_ankle_threshold(params, delta: float):
                        params.reflex.threshold.at[ANKLE].add(-delta))
 
 
-def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float = 0.0):
+def stiffer_heel(params, delta: float):
+    """`params` with the heel pad's stiffness scale (`contact.heel_pad[0]`) raised by `delta`."""
+    return eqx.tree_at(lambda p: p.contact.heel_pad, params,
+                       params.contact.heel_pad.at[0].add(delta))
+
+
+def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float = 0.0,
+              robust_heel: float = 0.0):
     """Unit-cube points (n, d) -> (costs (n,), slap fractions (n,)), one vmapped batch. With
     `robust` > 0 each point also runs from a walking start whose planted hip speed is scaled by
     1 + `robust` (as `fitting/search_walk.py --robust`), and its cost is the worse of the two:
@@ -305,7 +313,9 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
     differently) is not kept. With `robust_threshold` > 0 each point also runs with the
     ankle's reflex threshold lowered by that much [rad], and the worst cost counts: the lower
     the threshold the lower the GRF peak, until the walk falls (session 28: within 0.004 rad
-    of the searched point), so without it the search settles on that edge."""
+    of the searched point), so without it the search settles on that edge. With `robust_heel`
+    > 0 each point also runs with its heel pad that much stiffer (`stiffer_heel`; session 31:
+    `walk_fow`'s GRF after 2 s crosses 1.5 BW at +0.02), and again the worst cost counts."""
     stop_limit = assess_walk.walk_points(base, probe.seconds)["max_time_on_a_stop_fraction"]
     starts = [sbbw_jax.initial_state(base, "walking")]
     if robust:
@@ -319,6 +329,8 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         runs = [(p, s) for s in starts for p in members]
         if robust_threshold:
             runs += [(lower_ankle_threshold(p, robust_threshold), starts[0]) for p in members]
+        if robust_heel:
+            runs += [(stiffer_heel(p, robust_heel), starts[0]) for p in members]
         copies = [lesioned_copies(p) for p in members] if probe.lesion_weight else []
         lesioned = [(c[i], starts[0]) for i in range(len(POINT9_LESIONS)) for c in copies]
         stack = lambda *x: jnp.stack(x)  # noqa: E731
@@ -425,6 +437,9 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--start", metavar="KNOBS.npy", help="search from this point")
     parser.add_argument("--robust", type=float, default=0.0, metavar="EPS")
+    parser.add_argument("--robust-heel", type=float, default=0.0, metavar="D",
+                        help="also score each point with the heel pad's stiffness scale this "
+                             "much higher; the worse counts")
     parser.add_argument("--robust-threshold", type=float, default=0.0, metavar="RAD",
                         help="also score each point with the ankle's reflex threshold this "
                              "much lower; the worse counts")
@@ -456,7 +471,8 @@ def main(argv=None):
     base = sbbw_jax.load_params(args.params)
     if args.mode == "search":
         start = np.load(args.start) if args.start else probe.unit(base)
-        cma_stage.run(evaluator(probe, base, args.robust, args.robust_threshold), start,
+        cma_stage.run(evaluator(probe, base, args.robust, args.robust_threshold,
+                                args.robust_heel), start,
                       args.sigma, args.seed, args.generations, pathlib.Path(args.knobs_file),
                       diagnostic="slap_fraction")
     show(probe, base, np.load(args.knobs_file))

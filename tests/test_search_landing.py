@@ -121,6 +121,15 @@ def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
         search_landing.Probe("heel_bfs", emg_muscles=("GM", "BF"))
 
 
+def test_a_stiffer_heel_moves_the_heel_pads_stiffness_scale_only():
+    """`stiffer_heel(p, 0.02)` raises `contact.heel_pad[0]` by 0.02 and keeps the rest."""
+    base = sbbw_jax.load_params("walk_fow")
+    pad, moved = np.asarray(base.contact.heel_pad), np.asarray(
+        search_landing.stiffer_heel(base, 0.02).contact.heel_pad)
+    np.testing.assert_allclose(moved[0], pad[0] + 0.02, rtol=1e-6)
+    np.testing.assert_array_equal(moved[1:], pad[1:])
+
+
 def test_the_emg_term_sums_each_muscles_shortfall_under_the_target():
     """r 0.70 / 0.60 / 0.55 against `fit_walk.EMG_TARGET_R` 0.65 fall short by 0, 0.05 and
     0.10: 3 units of 0.05; an undefined r counts as -1."""
