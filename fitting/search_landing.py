@@ -41,9 +41,9 @@ Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knob
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel|heel_ip|heel_bfs] [--seconds 12] [--start KNOBS.npy] \
       [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--robust-heel D] \
-      [--biphasic-weight W] \
-      [--smooth-weight W] [--lesion-weight W] [--torque-weight W] [--slow-weight W] \
-      [--grf-limit BW] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...]
+      [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] [--torque-weight W] \
+      [--slow-weight W] [--grf-limit BW] [--hold NAME,...] [--emg-weight W] \
+      [--emg-muscles NAME,...]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -80,6 +80,7 @@ TORQUE_MARGIN_NM = 5.0  # the torque term's hinge sits this far under point 8's 
 # `walk_braking` meets with a heel-first landing (docs/notes/2026-12-12-emg.md, session 25);
 # `--emg-muscles` names others.
 EMG_SCORED = ("GM", "SO", "IP")
+COM_CHANNEL, TRUNK_CHANNEL = 0, 1  # the columns of W_C (`cerebellum.distribution`)
 
 # (name, getter, index, lower, upper) of each searched value, in a unit cube.
 KNOBS = [
@@ -116,7 +117,7 @@ IP_KNOBS = [
     ("tonic_IP", lambda p: p.motor.tonic, IP, 0.0, 0.3),
     ("W_IP_REG", lambda p: p.pattern.synergy, (IP, REG), 0.0, 0.3),
     ("W_IP_RET", lambda p: p.pattern.synergy, (IP, RET), 0.1, 0.5),
-    ("trunk_IP", lambda p: p.cerebellum.distribution, (IP, 1), 0.0, 8.0),
+    ("trunk_IP", lambda p: p.cerebellum.distribution, (IP, TRUNK_CHANNEL), 0.0, 8.0),
 ]
 # "heel_bfs" adds the two weights that drive BFS negative in terminal swing, over Perry's BFS
 # box: the knee -> BFS presynaptic inhibition (Eq. 18's rho, 2 as printed) and the COM
@@ -124,7 +125,7 @@ IP_KNOBS = [
 # point-4 r 0.39 (session 31).
 BFS_KNOBS = [
     ("rho_BFS", lambda p: p.reflex.weights, (BFS, KNEE), 0.0, 2.5),
-    ("com_BFS", lambda p: p.cerebellum.distribution, (BFS, 0), -6.0, 0.0),
+    ("com_BFS", lambda p: p.cerebellum.distribution, (BFS, COM_CHANNEL), -6.0, 0.0),
 ]
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
              "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS,
