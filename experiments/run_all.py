@@ -32,6 +32,12 @@ def _load(name):
     return module
 
 
+def _relative(path) -> str:
+    """`path` from the repository root where it lies inside it, else as given."""
+    path = pathlib.Path(path).resolve()
+    return str(path.relative_to(HERE.parent)) if path.is_relative_to(HERE.parent) else str(path)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small smoke configuration")
@@ -84,7 +90,10 @@ def main(argv=None):
     wall = time.monotonic() - start
     command = "python experiments/run_all.py" + (" --quick" if args.quick else "") + (
         f" --params {args.params}" if args.params else "") + (
-        f" --only {args.only}" if args.only else "")
+        f" --only {args.only}" if args.only else "") + "".join(
+        f" --{flag} {_relative(value)}" for flag, value, default in (
+            ("out", args.out, HERE / "out"), ("report", args.report, HERE / "REPORT.md"))
+        if pathlib.Path(value).resolve() != default)
     report.write_report(results, args.report, wall_s=wall, quick=args.quick, timings=timings,
                         command=command)
     print(f"wrote {args.report} in {wall:.0f} s", file=sys.stderr)

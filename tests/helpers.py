@@ -63,7 +63,7 @@ PERTURBATION_RESULTS = ["P10", "P11", "P13", "P14", "P15"]
 def run_all_quick(ids: list[str], tmp_path) -> None:
     """Run `experiments/run_all.py --quick --only IDS` in a subprocess and check that it showed
     its progress bar, wrote each id's result.json (no script raised) and a REPORT.md with each
-    id's row and the parameter set."""
+    id's row, the parameter set and the command that regenerates it."""
     out, report = tmp_path / "out", tmp_path / "REPORT.md"
     proc = subprocess.run([sys.executable, str(ROOT / "experiments" / "run_all.py"), "--quick",
                            "--only", ",".join(ids), "--out", str(out), "--report", str(report)],
@@ -78,3 +78,4 @@ def run_all_quick(ids: list[str], tmp_path) -> None:
         assert not data["verdict"].startswith("error"), data
         assert f"| {exp_id} |" in text
     assert "Parameter set:" in text
+    assert f"--out {out.resolve()} --report {report.resolve()}`" in text  # not the defaults
