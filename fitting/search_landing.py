@@ -12,8 +12,8 @@ generation one vmapped batch of `--seconds` rollouts, scored in numpy on the lan
   at heel strike below `ANKLE_MIN_DEG` (Winter: about 0 deg);
 - the vertical GRF of a foot past 1.5 body weights (issue 3 point 8; `--grf-limit`) after 2 s;
 - hinges that keep what the set meets: speed 1.21 +- 0.04 m/s, stance 59 +- 2 %, double support
-  9 +- 2 %, heel-first >= 95 %, trunk within 9.5 deg, stride RMS change < 0.8 deg, step
-  asymmetry < 2.5 %, and the time a joint spends on a stop not above the set's.
+  9 +- 2 %, heel-first >= 95 %, trunk within 9.5 deg (`--trunk-limit`), stride RMS change
+  < 0.8 deg, step asymmetry < 2.5 %, and the time a joint spends on a stop not above the set's.
 
 A fall costs 100 plus 10 per second short of the horizon.
 
@@ -27,8 +27,9 @@ batch: 10 if it falls, else its speed's difference from hard mode's past 1.5 % p
 the same batch) that is still up at 8-10 s (0 if it fell by 8 s, 1 if it is up at 10 s);
 `--torque-weight W` adds W x each joint's peak torque past `TORQUE_MARGIN_NM` under point 8's
 bound (`assess_walk.TORQUE_BOUNDS_NM`) [per `TORQUE_MARGIN_NM`]; `--slow-weight W` adds W x the
-fraction of the first `search_walk.VARIANT_SECONDS` that the slow variant (issue 3 point 3: f_PG
-0.8, eta_PG 0.9, from its own walking start, in the same batch) is down (`search_walk.slow_term`).
+fraction of the first `--slow-seconds` (default `search_walk.VARIANT_SECONDS`) that the slow
+variant (issue 3 point 3: f_PG 0.8, eta_PG 0.9, from its own walking start, in the same batch)
+is down (`search_walk.slow_term`).
 `--hold NAME,...` keeps the named knobs at the base's values (session 29: the FOW pulse's centre
 and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it are searched).
 `--emg-weight W` adds W x the shortfall of each of `EMG_SCORED`'s (or `--emg-muscles`') cycle
@@ -36,6 +37,8 @@ correlations (P7's r, `experiments/p07_emg.py`, of the rollout's analysed cycles
 `fit_walk.EMG_TARGET_R` [per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives
 with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md)
 and `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31).
+`--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
+at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
@@ -43,7 +46,8 @@ Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knob
       [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--robust-heel D] \
       [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] [--torque-weight W] \
       [--slow-weight W] [--grf-limit BW] [--hold NAME,...] [--emg-weight W] \
-      [--emg-muscles NAME,...]
+      [--emg-muscles NAME,...] [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W] \
+      [--slow-seconds S]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -143,7 +147,9 @@ class Probe:
                  lesion_weight: float = 0.0, grf_limit: float = 1.5,
                  torque_weight: float = 0.0, hold: tuple[str, ...] = (),
                  slow_weight: float = 0.0, emg_weight: float = 0.0,
-                 emg_muscles: tuple[str, ...] = EMG_SCORED):
+                 emg_muscles: tuple[str, ...] = EMG_SCORED, trunk_limit: float = 9.5,
+                 trunk_weight: float = 5.0, radius_weight: float = 0.0,
+                 slow_seconds: float = search_walk.VARIANT_SECONDS):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -153,6 +159,11 @@ class Probe:
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
+        self.trunk_limit, self.trunk_weight = trunk_limit, trunk_weight
+        self.radius_weight = radius_weight
+        if not 0 < slow_seconds <= seconds:
+            raise ValueError(f"slow_seconds: {slow_seconds} s, allowed (0, seconds = {seconds}]")
+        self.slow_seconds = slow_seconds
         self.torque_weight, self.slow_weight = torque_weight, slow_weight
         unknown = set(emg_muscles) - set(MUSCLES)
         if unknown:
@@ -256,7 +267,7 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "stance": hinge(abs(m["stance_fraction"] - 0.59) - 0.02) / 0.01,
         "double": hinge(abs(m["double_support_fraction"] - 0.09) - 0.02) / 0.01,
         "heel_first": hinge(0.95 - m["heel_first_fraction"]) / 0.05,
-        "trunk": hinge(m["max_abs_trunk_pitch_deg"] - 9.5),
+        "trunk": hinge(m["max_abs_trunk_pitch_deg"] - probe.trunk_limit),
         "regularity": hinge((rms if rms is not None else 5.0) - 0.8),
         "asymmetry": hinge((m["step_length_asymmetry"] or 1.0) - 0.025) / 0.01,
         "stop": hinge(on_stop - stop_limit) / 0.01,
@@ -268,8 +279,8 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
     if r:
         out["emg"] = emg_shortfall(r)
     weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
-               "stance": 3, "double": 3, "heel_first": 10, "trunk": 5, "regularity": 5,
-               "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
+               "stance": 3, "double": 3, "heel_first": 10, "trunk": probe.trunk_weight,
+               "regularity": 5, "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
                "biphasic": probe.biphasic_weight, "torque": probe.torque_weight,
                "emg": probe.emg_weight}
     cost = sum(weights[k] * v for k, v in out.items())
@@ -350,15 +361,19 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
             costs = costs + probe.lesion_weight * survived.reshape(len(POINT9_LESIONS), -1).sum(0)
         if probe.slow_weight:
             window = out["status"][len(both) - len(slow):, :int(round(
-                search_walk.VARIANT_SECONDS / base.config.dt))]
+                probe.slow_seconds / base.config.dt))]
             costs = costs + probe.slow_weight * search_walk.slow_term((window == 0).mean(axis=1))
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
+        if probe.radius_weight:
+            costs = costs + probe.radius_weight * np.asarray(
+                radius_terms(jax.tree.map(stack, *members)))
         if probe.smooth_weight:
             hard_speed = [m.get("speed_mps") for _, m in scored[:len(members)]]
             costs = costs + probe.smooth_weight * smooth_terms(
                 [analysis.smooth(p, eps) for p in members], hard_speed)
         return costs, slap
 
+    radius_terms = jax.jit(lambda ps: jax.lax.map(search_walk.radius_term, ps))
     eps = float(base.smoothing.eps)
     smooth_batch = jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, starts[0], probe.seconds)))
 
@@ -397,6 +412,8 @@ def show(probe: Probe, base, u):
     for key, value in assess_walk.walk_points(params, 30.0).items():
         print(key, value)
     print("P5 features", m["pathological_features"])
+    if probe.radius_weight:
+        print("radius_term", float(jax.jit(search_walk.radius_term)(params)))
     return params
 
 
@@ -454,6 +471,15 @@ def main(argv=None):
                         help="the muscles whose r --emg-weight scores")
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
+    parser.add_argument("--trunk-limit", type=float, default=9.5, metavar="DEG",
+                        help="the trunk term's hinge (point 8: 10 deg)")
+    parser.add_argument("--trunk-weight", type=float, default=5.0,
+                        help="the trunk term's weight [per deg past --trunk-limit]")
+    parser.add_argument("--slow-seconds", type=float, default=search_walk.VARIANT_SECONDS,
+                        help="the window --slow-weight scores (at most --seconds)")
+    parser.add_argument("--radius-weight", type=float, default=0.0, metavar="W",
+                        help="adds W x search_walk.radius_term (F1's stride-map radii past "
+                             "0.97)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
                         help="knobs of --knobs kept at the base's values (not searched)")
     parser.add_argument("--start-from", metavar="SET",
@@ -464,7 +490,8 @@ def main(argv=None):
     probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
                   args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
                   tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight,
-                  tuple(filter(None, args.emg_muscles.split(","))))
+                  tuple(filter(None, args.emg_muscles.split(","))), args.trunk_limit,
+                  args.trunk_weight, args.radius_weight, args.slow_seconds)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

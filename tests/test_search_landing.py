@@ -121,6 +121,15 @@ def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
         search_landing.Probe("heel_bfs", emg_muscles=("GM", "BF"))
 
 
+def test_the_slow_variants_window_must_lie_inside_the_horizon():
+    """`slow_seconds` defaults to `search_walk.VARIANT_SECONDS` (10 s) and may cover the whole
+    `seconds` horizon of the batch's rollouts, not more: past it there is nothing to score."""
+    assert search_landing.Probe("heel_bfs", seconds=20.0).slow_seconds == 10.0
+    assert search_landing.Probe("heel_bfs", seconds=20.0, slow_seconds=20.0).slow_seconds == 20.0
+    with pytest.raises(ValueError, match="slow_seconds: 25.0 s, allowed \\(0, seconds = 20.0\\]"):
+        search_landing.Probe("heel_bfs", seconds=20.0, slow_seconds=25.0)
+
+
 def test_a_stiffer_heel_moves_the_heel_pads_stiffness_scale_only():
     """`stiffer_heel(p, 0.02)` raises `contact.heel_pad[0]` by 0.02 and keeps the rest."""
     base = sbbw_jax.load_params("walk_fow")
