@@ -22,8 +22,8 @@ RECORDS = "fitting/records/2026-12-24-"
 EXPORTS = [
     ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-bfs6.npy", "heel_bfs", "swing_phase,swing_width",
-     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-bfs6-launch-standing.json"),
+    ("walk_fow", RECORDS + "fow-landing-bfs11.npy", "heel_bfs", "swing_phase,swing_width",
+     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-bfs11-launch-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 

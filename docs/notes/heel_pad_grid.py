@@ -1,7 +1,7 @@
 """Grid of a softer heel pad, a push-off entry and the ankle's reflex threshold (session 20).
 
 The base is `--params` with the knobs of a `fitting/search_landing.py` record (default: `walk`
-with session 19's run 7, the first `walk_braking`). One vmapped batch of 30 s hard-mode
+with session 19's run 7, the first `walk_braking`; `--record none`: the set as it is). One vmapped batch of 30 s hard-mode
 rollouts from the base's walking start: every triple of an offset added to the ankle's
 stretch-reflex threshold (`reflex.threshold[ANKLE]`, the onset of TA's presynaptic inhibition),
 `contact.heel_pad[0]` (the heel's vertical stiffness relative to the toe's, 1 as printed) and a
@@ -92,7 +92,8 @@ def grid(base, thresholds, heels, muscle: int, scales, seconds: float = 30.0):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", default="walk")
-    parser.add_argument("--record", default=str(RUN7), metavar="KNOBS.npy")
+    parser.add_argument("--record", default=str(RUN7), metavar="KNOBS.npy",
+                        help="'none': the set as it is")
     parser.add_argument("--knobs", default="braking", choices=tuple(search_landing.KNOB_SETS))
     parser.add_argument("--muscle", default="SO", choices=constants.MUSCLES)
     parser.add_argument("--thresholds", default="0")
@@ -101,8 +102,9 @@ def main(argv=None):
     parser.add_argument("--save", nargs=2, metavar=("TH,H,S", "OUT.npy"))
     parser.add_argument("--seconds", type=float, default=30.0)
     args = parser.parse_args(argv)
-    base = search_landing.Probe(args.knobs).at(sbbw_jax.load_params(args.params),
-                                               np.load(args.record))
+    base = sbbw_jax.load_params(args.params)
+    if args.record != "none":
+        base = search_landing.Probe(args.knobs).at(base, np.load(args.record))
     muscle = constants.MUSCLES.index(args.muscle)
     if args.save:
         threshold, heel, scale = (float(x) for x in args.save[0].split(","))
