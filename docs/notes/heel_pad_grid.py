@@ -1,16 +1,16 @@
 """Grid of a softer heel pad, a push-off entry and the ankle's reflex threshold (session 20).
 
 The base is `--params` with the knobs of a `fitting/search_landing.py` record (default: `walk`
-with session 19's run 7, the first `walk_braking`; `--record none`: the set as it is). One vmapped batch of 30 s hard-mode
-rollouts from the base's walking start: every triple of an offset added to the ankle's
-stretch-reflex threshold (`reflex.threshold[ANKLE]`, the onset of TA's presynaptic inhibition),
-`contact.heel_pad[0]` (the heel's vertical stiffness relative to the toe's, 1 as printed) and a
-scale of W_PG[MUSCLE, THR] (the push-off pulse's entry that holds the speed). Prints per triple:
-fell, steady speed [m/s], the peak vertical GRF after 2 s [BW] (issue 3 point 8), the median
-heel-to-toe time [ms], the peak hip torque [N m] (point 8: <= 150), SO's cycle correlation
-with the human EMG over the first 10 s (P7's measure; issue 3 point 4: >= 0.6) and the P5
-features present. `--save TH,H,S OUT.npy` writes the triple's set as a unit-cube point of
-`fitting/search_landing.py --knobs heel`, for its `show` and `export`.
+with session 19's run 7, the first `walk_braking`; `--record none`: the set as it is). One
+vmapped batch of 30 s hard-mode rollouts from the base's walking start: every triple of an
+offset added to the ankle's stretch-reflex threshold (`reflex.threshold[ANKLE]`, the onset of
+TA's presynaptic inhibition), `contact.heel_pad[0]` (the heel's vertical stiffness relative to
+the toe's, 1 as printed) and a scale of W_PG[MUSCLE, THR] (the push-off pulse's entry that holds
+the speed). Prints per triple: fell, steady speed [m/s], the peak vertical GRF after 2 s [BW]
+(issue 3 point 8), the median heel-to-toe time [ms], the peak hip torque [N m] (point 8: <=
+150), SO's cycle correlation with the human EMG over the first 10 s (P7's measure; issue 3 point
+4: >= 0.6) and the P5 features present. `--save TH,H,S OUT.npy` writes the triple's set as a
+unit-cube point of `fitting/search_landing.py --knobs heel`, for its `show` and `export`.
 
 Usage (from the repository root):
   python docs/notes/heel_pad_grid.py [--params walk] [--record KNOBS.npy --knobs braking] \
