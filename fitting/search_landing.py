@@ -10,7 +10,8 @@ generation one vmapped batch of `--seconds` rollouts, scored in numpy on the lan
 
 - the foot's toe-lowering speed between heel and toe contact past P5's 6 rad/s, and the ankle
   at heel strike below `ANKLE_MIN_DEG` (Winter: about 0 deg);
-- the vertical GRF of a foot past 1.5 body weights (issue 3 point 8; `--grf-limit`) after 2 s;
+- the vertical GRF of a foot past 1.5 body weights (issue 3 point 8; `--grf-limit`, weight
+  `--grf-weight`, 20 per BW) after 2 s;
 - hinges that keep what the set meets: speed 1.21 +- 0.04 m/s, stance 59 +- 2 %, double support
   9 +- 2 %, heel-first >= 95 %, trunk within 9.5 deg (`--trunk-limit`), stride RMS change
   < 0.8 deg, step asymmetry < 2.5 %, and the time a joint spends on a stop not above the set's.
@@ -36,16 +37,18 @@ and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it 
 correlations (P7's r, `experiments/p07_emg.py`, of the rollout's analysed cycles) below
 `fit_walk.EMG_TARGET_R` [per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives
 with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md)
-and `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31).
+`--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31), and
+`--knobs heel_trunk` also the trunk-pitch PD to the stance hip (session 33).
 `--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
 at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
-      [--knobs printed|fow|braking|heel|heel_ip|heel_bfs] [--seconds 12] [--start KNOBS.npy] \
+      [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk] [--seconds 12] \
+      [--start KNOBS.npy] \
       [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--robust-heel D] \
       [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] [--torque-weight W] \
-      [--slow-weight W] [--grf-limit BW] [--hold NAME,...] [--emg-weight W] \
+      [--slow-weight W] [--grf-limit BW] [--grf-weight W] [--hold NAME,...] [--emg-weight W] \
       [--emg-muscles NAME,...] [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W] \
       [--slow-seconds S]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
@@ -131,10 +134,20 @@ BFS_KNOBS = [
     ("rho_BFS", lambda p: p.reflex.weights, (BFS, KNEE), 0.0, 2.5),
     ("com_BFS", lambda p: p.cerebellum.distribution, (BFS, COM_CHANNEL), -6.0, 0.0),
 ]
+# "heel_trunk" adds the short-latency trunk-pitch PD to the stance hip (issue 3's optional
+# extension, `extensions.trunk_to_stance_hip`, off as printed): on session 32's `walk_fow` (bfs11)
+# its rate gain 0.005 m s/rad alone lowers the start's trunk-pitch peak 9.98 -> 9.62 deg at
+# 0.01 m/s of speed, where the proportional gain costs 0.16 m/s for 0.3 deg (session 33).
+TRUNK_KNOBS = [
+    ("trunk_kp", lambda p: p.extensions.trunk_gain, None, 0.0, 0.03),
+    ("trunk_kd", lambda p: p.extensions.trunk_rate_gain, None, 0.0, 0.006),
+]
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
              "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS,
              "heel_ip": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS,
-             "heel_bfs": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS}
+             "heel_bfs": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS,
+             "heel_trunk": (KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS
+                            + TRUNK_KNOBS)}
 LOCK_WEIGHT = 0.2
 
 
@@ -149,7 +162,7 @@ class Probe:
                  slow_weight: float = 0.0, emg_weight: float = 0.0,
                  emg_muscles: tuple[str, ...] = EMG_SCORED, trunk_limit: float = 9.5,
                  trunk_weight: float = 5.0, radius_weight: float = 0.0,
-                 slow_seconds: float = search_walk.VARIANT_SECONDS):
+                 slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -158,7 +171,7 @@ class Probe:
         self.knobs = [k for k in KNOB_SETS[knobs] if k[0] not in hold]
         self.seconds, self.flat_weight = seconds, flat_weight
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
-        self.lesion_weight, self.grf_limit = lesion_weight, grf_limit
+        self.lesion_weight, self.grf_limit, self.grf_weight = lesion_weight, grf_limit, grf_weight
         self.trunk_limit, self.trunk_weight = trunk_limit, trunk_weight
         self.radius_weight = radius_weight
         if not 0 < slow_seconds <= seconds:
@@ -278,8 +291,8 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
     r = emg_correlations(tr, m, probe.emg_muscles) if probe.emg_weight else {}
     if r:
         out["emg"] = emg_shortfall(r)
-    weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": 20, "speed": 10,
-               "stance": 3, "double": 3, "heel_first": 10, "trunk": probe.trunk_weight,
+    weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": probe.grf_weight,
+               "speed": 10, "stance": 3, "double": 3, "heel_first": 10, "trunk": probe.trunk_weight,
                "regularity": 5, "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
                "biphasic": probe.biphasic_weight, "torque": probe.torque_weight,
                "emg": probe.emg_weight}
@@ -420,7 +433,8 @@ def show(probe: Probe, base, u):
 CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.threshold",
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
                   "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad",
-                  "cerebellum.distribution",
+                  "cerebellum.distribution", "extensions.trunk_gain",
+                  "extensions.trunk_rate_gain",
                   *shipping.START_PATHS)  # the start-up of `--start-from`
 
 
@@ -437,7 +451,7 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     (out / "changes.txt").write_text(
         f"Values moved from the set '{base_name}' by fitting/search_landing.py "
         f"(--knobs {probe.name}{held}; the\nruns of docs/notes/2026-12-12-emg.md, sessions "
-        f"19-20 and 28-32); every other value is '{base_name}''s.\n\n"
+        f"19-20 and 28-33); every other value is '{base_name}''s.\n\n"
         + fit.format_changes(changes) + "\n")
     return params
 
@@ -471,6 +485,8 @@ def main(argv=None):
                         help="the muscles whose r --emg-weight scores")
     parser.add_argument("--grf-limit", type=float, default=1.5, metavar="BW",
                         help="the GRF term's hinge (point 8: 1.5 BW)")
+    parser.add_argument("--grf-weight", type=float, default=20.0,
+                        help="the GRF term's weight [per BW past --grf-limit]")
     parser.add_argument("--trunk-limit", type=float, default=9.5, metavar="DEG",
                         help="the trunk term's hinge (point 8: 10 deg)")
     parser.add_argument("--trunk-weight", type=float, default=5.0,
@@ -491,7 +507,7 @@ def main(argv=None):
                   args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
                   tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight,
                   tuple(filter(None, args.emg_muscles.split(","))), args.trunk_limit,
-                  args.trunk_weight, args.radius_weight, args.slow_seconds)
+                  args.trunk_weight, args.radius_weight, args.slow_seconds, args.grf_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

@@ -1,5 +1,6 @@
 """fitting/search_landing.py: its landing measures, its knobs, and the set it exported."""
 
+import dataclasses
 import os
 import pathlib
 import subprocess
@@ -22,8 +23,8 @@ RECORDS = "fitting/records/2026-12-24-"
 EXPORTS = [
     ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-bfs11.npy", "heel_bfs", "swing_phase,swing_width",
-     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-bfs11-launch-standing.json"),
+    ("walk_fow", RECORDS + "fow-landing-tr2g1.npy", "heel_trunk", "swing_phase,swing_width",
+     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-tr2g1-launch-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
@@ -121,6 +122,27 @@ def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
         search_landing.Probe("heel_bfs", emg_muscles=("GM", "BF"))
 
 
+def test_trunk_knobs_write_the_trunk_pathways_two_gains_only():
+    """`heel_trunk` is `heel_bfs` plus the trunk-pitch PD's gains (kp, kd, the last two knobs):
+    at their upper bounds they read 0.03 m/rad and 0.006 m s/rad, every
+    `heel_bfs` knob and every other extension value keeps the base's (the FOW pulse's centre
+    and width held, as `walk_fow`'s searches hold them: its centre lies past their bounds)."""
+    hold = ("swing_phase", "swing_width")
+    probe = search_landing.Probe("heel_trunk", hold=hold)
+    base = sbbw_jax.load_params("walk_fow")
+    u = probe.unit(base)
+    np.testing.assert_allclose(u[:-2], search_landing.Probe("heel_bfs", hold=hold).unit(base),
+                               rtol=1e-6)
+    u[-2:] = 1.0
+    p = probe.at(base, u)
+    assert float(p.extensions.trunk_gain) == pytest.approx(0.03, rel=1e-6)
+    assert float(p.extensions.trunk_rate_gain) == pytest.approx(0.006, rel=1e-6)
+    moved = [f.name for f in dataclasses.fields(base.extensions)
+             if not np.allclose(getattr(p.extensions, f.name),
+                                getattr(base.extensions, f.name), rtol=1e-6, atol=0)]
+    assert moved == ["trunk_gain", "trunk_rate_gain"]
+
+
 def test_the_slow_variants_window_must_lie_inside_the_horizon():
     """`slow_seconds` defaults to `search_walk.VARIANT_SECONDS` (10 s) and may cover the whole
     `seconds` horizon of the batch's rollouts, not more: past it there is nothing to score."""
@@ -165,7 +187,7 @@ def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
 def test_each_landing_searched_set_is_its_record_exported(name, record, knobs, hold, base,
                                                           start_up, tmp_path):
     """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
-    `walk_fow` (its EMG refinement f9 with the heel, IP and BFS knobs, the FOW pulse's timing
+    `walk_fow` (its EMG refinement f9 with the heel, IP, BFS and trunk knobs, the FOW pulse's timing
     held) are their records exported with the standing schedule found for each, byte for byte: the
     command, in its own process (the package's default float32, where this suite runs
     float64); the changes file lists exactly those values."""
