@@ -36,7 +36,7 @@ and width, which time `walk_fow`'s GM entry, while TA's and BFL's entries in it 
 `--emg-weight W` adds W x the shortfall of each of `EMG_SCORED`'s (or `--emg-muscles`') cycle
 correlations (P7's r, `experiments/p07_emg.py`, of the rollout's analysed cycles) below
 `fit_walk.EMG_TARGET_R` [per 0.05] (issue 3 point 4); `--knobs heel_ip` searches IP's drives
-with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md)
+with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md),
 `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31), and
 `--knobs heel_trunk` also the trunk-pitch PD to the stance hip (session 33).
 `--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
@@ -45,12 +45,11 @@ at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk] [--seconds 12] \
-      [--start KNOBS.npy] \
-      [--flat-weight W] [--robust EPS] [--robust-threshold RAD] [--robust-heel D] \
-      [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] [--torque-weight W] \
-      [--slow-weight W] [--grf-limit BW] [--grf-weight W] [--hold NAME,...] [--emg-weight W] \
-      [--emg-muscles NAME,...] [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W] \
-      [--slow-seconds S]
+      [--start KNOBS.npy] [--flat-weight W] [--robust EPS] [--robust-threshold RAD] \
+      [--robust-heel D] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
+      [--torque-weight W] [--slow-weight W] [--slow-seconds S] [--grf-limit BW] \
+      [--grf-weight W] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...] \
+      [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -142,12 +141,10 @@ TRUNK_KNOBS = [
     ("trunk_kp", lambda p: p.extensions.trunk_gain, None, 0.0, 0.03),
     ("trunk_kd", lambda p: p.extensions.trunk_rate_gain, None, 0.0, 0.006),
 ]
+_HEEL = KNOBS + BRAKING_KNOBS + HEEL_KNOBS
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
-             "heel": KNOBS + BRAKING_KNOBS + HEEL_KNOBS,
-             "heel_ip": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS,
-             "heel_bfs": KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS,
-             "heel_trunk": (KNOBS + BRAKING_KNOBS + HEEL_KNOBS + IP_KNOBS + BFS_KNOBS
-                            + TRUNK_KNOBS)}
+             "heel": _HEEL, "heel_ip": _HEEL + IP_KNOBS, "heel_bfs": _HEEL + IP_KNOBS + BFS_KNOBS,
+             "heel_trunk": _HEEL + IP_KNOBS + BFS_KNOBS + TRUNK_KNOBS}
 LOCK_WEIGHT = 0.2
 
 
@@ -503,11 +500,15 @@ def main(argv=None):
     parser.add_argument("--out", default="fitting/out/landing",
                         help="export: the folder of walk.json and changes.txt")
     args = parser.parse_args(argv)
-    probe = Probe(args.knobs, args.seconds, args.flat_weight, args.biphasic_weight,
-                  args.smooth_weight, args.lesion_weight, args.grf_limit, args.torque_weight,
-                  tuple(filter(None, args.hold.split(","))), args.slow_weight, args.emg_weight,
-                  tuple(filter(None, args.emg_muscles.split(","))), args.trunk_limit,
-                  args.trunk_weight, args.radius_weight, args.slow_seconds, args.grf_weight)
+    probe = Probe(args.knobs, args.seconds, flat_weight=args.flat_weight,
+                  biphasic_weight=args.biphasic_weight, smooth_weight=args.smooth_weight,
+                  lesion_weight=args.lesion_weight, grf_limit=args.grf_limit,
+                  torque_weight=args.torque_weight, hold=tuple(filter(None, args.hold.split(","))),
+                  slow_weight=args.slow_weight, emg_weight=args.emg_weight,
+                  emg_muscles=tuple(filter(None, args.emg_muscles.split(","))),
+                  trunk_limit=args.trunk_limit, trunk_weight=args.trunk_weight,
+                  radius_weight=args.radius_weight, slow_seconds=args.slow_seconds,
+                  grf_weight=args.grf_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

@@ -124,9 +124,9 @@ def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
 
 def test_trunk_knobs_write_the_trunk_pathways_two_gains_only():
     """`heel_trunk` is `heel_bfs` plus the trunk-pitch PD's gains (kp, kd, the last two knobs):
-    at their upper bounds they read 0.03 m/rad and 0.006 m s/rad, every
-    `heel_bfs` knob and every other extension value keeps the base's (the FOW pulse's centre
-    and width held, as `walk_fow`'s searches hold them: its centre lies past their bounds)."""
+    at their upper bounds they read 0.03 m/rad and 0.006 m s/rad, and every `heel_bfs` knob and
+    every other extension value keeps the base's (the FOW pulse's centre and width held, as
+    `walk_fow`'s searches hold them: its centre lies past their bounds)."""
     hold = ("swing_phase", "swing_width")
     probe = search_landing.Probe("heel_trunk", hold=hold)
     base = sbbw_jax.load_params("walk_fow")
@@ -187,9 +187,9 @@ def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
 def test_each_landing_searched_set_is_its_record_exported(name, record, knobs, hold, base,
                                                           start_up, tmp_path):
     """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
-    `walk_fow` (its EMG refinement f9 with the heel, IP, BFS and trunk knobs, the FOW pulse's timing
-    held) are their records exported with the standing schedule found for each, byte for byte: the
-    command, in its own process (the package's default float32, where this suite runs
+    `walk_fow` (its EMG refinement f9 with the heel, IP, BFS and trunk knobs, the FOW pulse's
+    timing held) are their records exported with the standing schedule found for each, byte for
+    byte: the command, in its own process (the package's default float32, where this suite runs
     float64); the changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
                     record, "--knobs", knobs, "--hold", hold, "--params", base,
