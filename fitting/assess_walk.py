@@ -23,11 +23,12 @@ import pathlib
 import sys
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
-from sbbw_jax import analysis
+from sbbw_jax import analysis, floquet
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 EXPERIMENTS = ("P1", "P2", "P6", "P7", "P13")
@@ -116,11 +117,33 @@ def _speed(params, seconds, smooth_eps=None):
             "distance_m": m["distance_m"]}
 
 
+SLOW_SECTIONS = (12, 20)  # strides: where the slow walk's stride map is linearized
+
+
 def slow_walk(params) -> dict:
-    """Point 3: f_PG 0.8, eta_PG 0.9, 30 s, no refitting."""
+    """Point 3: f_PG 0.8, eta_PG 0.9, 30 s, no refitting; and, if it walks, the largest
+    |multiplier| of its stride map at `SLOW_SECTIONS` (`floquet.section_radii`, 10 Arnoldi
+    steps): a walk can last 30 s on an unstable orbit and fall under a 1 % change of a gain
+    (session 34, floquet notebook)."""
     slow = eqx.tree_at(lambda p: (p.pattern.frequency, p.pattern.intensity), params,
                        (jnp.asarray(0.8), jnp.asarray(0.9)))
-    return _speed(slow, 30.0)
+    out = _speed(slow, 30.0)
+    n = floquet.stride_steps(slow)
+    radii, status = jax.jit(lambda p: floquet.section_radii(p, n, SLOW_SECTIONS))(slow)
+    up = int(status) == 0 and not out["fell"]
+    out["stride_map_radii"] = np.asarray(radii).tolist() if up else None
+    out["sections_s"] = [k * n * float(slow.config.dt) for k in SLOW_SECTIONS]
+    return out
+
+
+def _slow_text(slow: dict) -> str:
+    """Point 3's measured column: the fall or its absence, the speed, the orbit's radii."""
+    text = (f"{'fell at {:.2f} s'.format(slow['fall_time_s']) if slow['fell'] else 'no fall'}, "
+            f"{analysis.fmt(slow['speed_mps'])} m/s")
+    if slow.get("stride_map_radii"):
+        text += ("; stride-map radius " + " / ".join(f"{r:.2f}" for r in slow["stride_map_radii"])
+                 + " at " + " / ".join(f"{t:g}" for t in slow["sections_s"]) + " s")
+    return text
 
 
 GRADIENT_EPS = 10.0  # the smoothing at which gradients match finite differences (tests)
@@ -174,9 +197,7 @@ def table(walk: dict, slow: dict, smooth: dict, exp: dict) -> list[dict]:
          _ok(walk["stride_rms_change_deg"], lambda v: v < 1.0)),
         ("2", "initiation steady by cycle 3 (P2)", exp["P2"]["ours"],
          exp["P2"]["verdict"].startswith("reproduced")),
-        ("3", "walks at f 0.8, eta 0.9 (paper 0.72 m/s)",
-         f"{'fell at {:.2f} s'.format(slow['fall_time_s']) if slow['fell'] else 'no fall'}, "
-         f"{analysis.fmt(slow['speed_mps'])} m/s", not slow["fell"]),
+        ("3", "walks at f 0.8, eta 0.9 (paper 0.72 m/s)", _slow_text(slow), not slow["fell"]),
         *[("4", f"EMG r {m} >= 0.6", emg.get(m), _ok(emg.get(m), lambda v: v >= 0.6))
           for m in ("GM", "SO", "BFS", "IP")],
         *[("7", f"smooth (eps {smooth[k]['eps']:g}) vs hard speed within 2 %",

@@ -40,7 +40,10 @@ with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-1
 `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31), and
 `--knobs heel_trunk` also the trunk-pitch PD to the stance hip (session 33).
 `--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
-at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1).
+at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1);
+`--slow-radius-weight W` the same term of the slow variant (f_PG 0.8, eta_PG 0.9) at its
+sections 12 and 20 (`search_walk.slow_radius_term`; session 34: a slow walk that survives 30 s
+can still be an unstable orbit).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
@@ -49,7 +52,8 @@ Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knob
       [--robust-heel D] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
       [--torque-weight W] [--slow-weight W] [--slow-seconds S] [--grf-limit BW] \
       [--grf-weight W] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...] \
-      [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W]
+      [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W] \
+      [--slow-radius-weight W]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -159,7 +163,8 @@ class Probe:
                  slow_weight: float = 0.0, emg_weight: float = 0.0,
                  emg_muscles: tuple[str, ...] = EMG_SCORED, trunk_limit: float = 9.5,
                  trunk_weight: float = 5.0, radius_weight: float = 0.0,
-                 slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0):
+                 slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0,
+                 slow_radius_weight: float = 0.0):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -170,7 +175,7 @@ class Probe:
         self.biphasic_weight, self.smooth_weight = biphasic_weight, smooth_weight
         self.lesion_weight, self.grf_limit, self.grf_weight = lesion_weight, grf_limit, grf_weight
         self.trunk_limit, self.trunk_weight = trunk_limit, trunk_weight
-        self.radius_weight = radius_weight
+        self.radius_weight, self.slow_radius_weight = radius_weight, slow_radius_weight
         if not 0 < slow_seconds <= seconds:
             raise ValueError(f"slow_seconds: {slow_seconds} s, allowed (0, seconds = {seconds}]")
         self.slow_seconds = slow_seconds
@@ -374,9 +379,10 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
                 probe.slow_seconds / base.config.dt))]
             costs = costs + probe.slow_weight * search_walk.slow_term((window == 0).mean(axis=1))
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
-        if probe.radius_weight:
-            costs = costs + probe.radius_weight * np.asarray(
-                radius_terms(jax.tree.map(stack, *members)))
+        for weight, terms in ((probe.radius_weight, radius_terms),
+                              (probe.slow_radius_weight, slow_radius_terms)):
+            if weight:
+                costs = costs + weight * np.asarray(terms(jax.tree.map(stack, *members)))
         if probe.smooth_weight:
             hard_speed = [m.get("speed_mps") for _, m in scored[:len(members)]]
             costs = costs + probe.smooth_weight * smooth_terms(
@@ -384,6 +390,7 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         return costs, slap
 
     radius_terms = jax.jit(lambda ps: jax.lax.map(search_walk.radius_term, ps))
+    slow_radius_terms = jax.jit(lambda ps: jax.lax.map(search_walk.slow_radius_term, ps))
     eps = float(base.smoothing.eps)
     smooth_batch = jax.jit(jax.vmap(lambda p: sbbw_jax.simulate(p, starts[0], probe.seconds)))
 
@@ -424,6 +431,8 @@ def show(probe: Probe, base, u):
     print("P5 features", m["pathological_features"])
     if probe.radius_weight:
         print("radius_term", float(jax.jit(search_walk.radius_term)(params)))
+    if probe.slow_radius_weight:
+        print("slow_radius_term", float(jax.jit(search_walk.slow_radius_term)(params)))
     return params
 
 
@@ -493,6 +502,9 @@ def main(argv=None):
     parser.add_argument("--radius-weight", type=float, default=0.0, metavar="W",
                         help="adds W x search_walk.radius_term (F1's stride-map radii past "
                              "0.97)")
+    parser.add_argument("--slow-radius-weight", type=float, default=0.0, metavar="W",
+                        help="adds W x search_walk.slow_radius_term (the same of the slow "
+                             "variant, sections 12 and 20)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
                         help="knobs of --knobs kept at the base's values (not searched)")
     parser.add_argument("--start-from", metavar="SET",
@@ -508,7 +520,7 @@ def main(argv=None):
                   emg_muscles=tuple(filter(None, args.emg_muscles.split(","))),
                   trunk_limit=args.trunk_limit, trunk_weight=args.trunk_weight,
                   radius_weight=args.radius_weight, slow_seconds=args.slow_seconds,
-                  grf_weight=args.grf_weight)
+                  grf_weight=args.grf_weight, slow_radius_weight=args.slow_radius_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

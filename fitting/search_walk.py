@@ -428,6 +428,19 @@ RADIUS_TARGET = 0.97  # `radius_term`'s hinge: a margin inside the unit circle
 RADIUS_FALLEN = 1.0  # `radius_term` a section of a walk that is down by its last section
 
 
+SLOW_RADIUS_SECTIONS = (12, 20)  # the slow variant's sections (1.25 s strides: t = 15, 25 s)
+SLOW_STRIDE_STEPS = floquet.stride_steps(slow_params(START))
+SLOW_RADIUS_FALLEN = 3.0  # `slow_radius_term` a section if down, and its cap: log(19.5 / 0.97)
+
+
+def _hinged_radii(radii, status, sections, fallen, cap=jnp.inf):
+    """Sum over `sections` of min(relu(log(radius / `RADIUS_TARGET`)), cap); `fallen` a
+    section where the walk is down by its last section or the radius is not finite."""
+    per_section = jnp.minimum(jax.nn.relu(jnp.log(radii / RADIUS_TARGET)), cap)
+    term = jnp.sum(jnp.nan_to_num(per_section, nan=fallen))
+    return jnp.where(status == 0, term, fallen * len(sections))
+
+
 def radius_term(params):
     """`--radius-weight`'s term: the sum over `RADIUS_SECTIONS` of relu(log(radius /
     `RADIUS_TARGET`)), each the stride map's largest |multiplier| there (`floquet.section_radii`,
@@ -436,8 +449,19 @@ def radius_term(params):
     in sessions 13-26 has 0.944 / 0.949 / 0.943 / 0.926: 0."""
     radii, status = floquet.section_radii(params, floquet.stride_steps(START), RADIUS_SECTIONS,
                                           RADIUS_KRYLOV)
-    term = jnp.sum(jnp.nan_to_num(jax.nn.relu(jnp.log(radii / RADIUS_TARGET)), nan=RADIUS_FALLEN))
-    return jnp.where(status == 0, term, RADIUS_FALLEN * len(RADIUS_SECTIONS))
+    return _hinged_radii(radii, status, RADIUS_SECTIONS, RADIUS_FALLEN)
+
+
+def slow_radius_term(params):
+    """`radius_term` of the slow variant (`slow_params`) at `SLOW_RADIUS_SECTIONS`, each section
+    capped at `SLOW_RADIUS_FALLEN`, which a fall also costs: a slow walk can survive 30 s on an
+    unstable orbit (session 34: `walk_fow`'s slow radii 4.4 / 5.2, and it falls under 1-2 %
+    changes of a gain), which a survival term does not see; a fall must cost more than any
+    unstable walk."""
+    radii, status = floquet.section_radii(slow_params(params), SLOW_STRIDE_STEPS,
+                                          SLOW_RADIUS_SECTIONS, RADIUS_KRYLOV)
+    return _hinged_radii(radii, status, SLOW_RADIUS_SECTIONS, SLOW_RADIUS_FALLEN,
+                         SLOW_RADIUS_FALLEN)
 
 
 def lesion_report(paths, seconds=20.0, cost=fit_walk.humanlike, lesion_weight=0.0,

@@ -48,3 +48,13 @@ def test_grf_row_names_the_first_landing_only_when_the_peak_is_in_it():
                                   "peak_vertical_grf_moment": later}) == "1.9 (left foot, 2.50 s)"
     assert assess_walk._grf_text({"peak_vertical_grf_bw": None,
                                   "peak_vertical_grf_moment": None}) == "n/a"
+
+
+def test_slow_row_gives_the_orbits_radii_only_for_a_walk_that_stays_up():
+    walking = {"fell": False, "fall_time_s": None, "speed_mps": 0.5724,
+               "stride_map_radii": [4.404, 5.2246], "sections_s": [15.0, 25.0]}
+    assert assess_walk._slow_text(walking) == (
+        "no fall, 0.572 m/s; stride-map radius 4.40 / 5.22 at 15 / 25 s")
+    fallen = {"fell": True, "fall_time_s": 6.5015, "speed_mps": 0.5083,
+              "stride_map_radii": None, "sections_s": [15.0, 25.0]}
+    assert assess_walk._slow_text(fallen) == "fell at 6.50 s, 0.508 m/s"

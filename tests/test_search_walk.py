@@ -436,3 +436,31 @@ def test_reproduce_chain_scales_trunk_w50_into_the_lyapunov_c_start_record():
     np.testing.assert_allclose(knobs, np.load(RECORDS / "2026-12-17-lyapunov-c-start.npy"),
                                atol=1e-12)
     assert abs(float(search_walk.params_at(knobs).cerebellum.f2[0]) - 0.69) < 1e-6
+
+
+def test_slow_radius_term_reads_the_slow_variants_map_and_a_fall_costs_the_most(monkeypatch):
+    """`slow_radius_term` linearizes the slow variant's (f_PG 0.8, eta_PG 0.9) stride map, 2500
+    steps of 0.5 ms, at sections 12 and 20; each section's hinge is capped at
+    `SLOW_RADIUS_FALLEN`, which a fall costs per section, so that no unstable walk costs more
+    than a fall (the nominal term's 1.0 a section would pay a slow walk for falling)."""
+    p = search_walk.params_at(search_walk.load_knobs(STAGE6))
+    seen = {}
+
+    def radii(value, status):
+        def section_radii(params, n, sections, krylov):
+            seen.update(frequency=float(params.pattern.frequency),
+                        intensity=float(params.pattern.intensity), n=n, sections=sections)
+            return jax.numpy.asarray(value), status
+        return section_radii
+
+    cap = search_walk.SLOW_RADIUS_FALLEN
+    monkeypatch.setattr(search_walk.floquet, "section_radii", radii([0.9, 1.1], 0))
+    np.testing.assert_allclose(float(search_walk.slow_radius_term(p)), np.log(1.1 / 0.97),
+                               rtol=1e-6)
+    assert seen == {"frequency": 0.8, "intensity": pytest.approx(0.9), "n": 2500,
+                    "sections": (12, 20)}
+    monkeypatch.setattr(search_walk.floquet, "section_radii", radii([50.0, np.nan], 0))
+    assert float(search_walk.slow_radius_term(p)) == pytest.approx(2 * cap)
+    monkeypatch.setattr(search_walk.floquet, "section_radii", radii([0.9, 1.1], 1))
+    assert float(search_walk.slow_radius_term(p)) == pytest.approx(2 * cap)
+    assert np.log(19.0 / 0.97) < cap  # an unstable walk of radius 19 still costs less
