@@ -53,7 +53,7 @@ Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knob
       [--torque-weight W] [--slow-weight W] [--slow-seconds S] [--grf-limit BW] \
       [--grf-weight W] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...] \
       [--trunk-limit DEG] [--trunk-weight W] [--radius-weight W] \
-      [--slow-radius-weight W]
+      [--slow-radius-weight W] [--speed-weight W] [--speed-tolerance M/S]
   python fitting/search_landing.py show KNOBS.npy [--knobs ...]  # its 30 s walk
   python fitting/search_landing.py export KNOBS.npy [--knobs ...] [--start-from SET] --out DIR
 """
@@ -164,7 +164,8 @@ class Probe:
                  emg_muscles: tuple[str, ...] = EMG_SCORED, trunk_limit: float = 9.5,
                  trunk_weight: float = 5.0, radius_weight: float = 0.0,
                  slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0,
-                 slow_radius_weight: float = 0.0):
+                 slow_radius_weight: float = 0.0, speed_weight: float = 10.0,
+                 speed_tolerance: float = 0.04):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -176,6 +177,7 @@ class Probe:
         self.lesion_weight, self.grf_limit, self.grf_weight = lesion_weight, grf_limit, grf_weight
         self.trunk_limit, self.trunk_weight = trunk_limit, trunk_weight
         self.radius_weight, self.slow_radius_weight = radius_weight, slow_radius_weight
+        self.speed_weight, self.speed_tolerance = speed_weight, speed_tolerance
         if not 0 < slow_seconds <= seconds:
             raise ValueError(f"slow_seconds: {slow_seconds} s, allowed (0, seconds = {seconds}]")
         self.slow_seconds = slow_seconds
@@ -278,7 +280,7 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
         "ankle": np.maximum(ANKLE_MIN_DEG - land["ankle_deg"], 0).mean() / 5.0,
         "flat": np.maximum(0.015 - land["toe_lag_s"], 0).mean() / 0.005,
         "grf": hinge(grf - probe.grf_limit),
-        "speed": hinge(abs(m["speed_mps"] - 1.21) - 0.04) / 0.04,
+        "speed": hinge(abs(m["speed_mps"] - 1.21) - probe.speed_tolerance) / 0.04,
         "stance": hinge(abs(m["stance_fraction"] - 0.59) - 0.02) / 0.01,
         "double": hinge(abs(m["double_support_fraction"] - 0.09) - 0.02) / 0.01,
         "heel_first": hinge(0.95 - m["heel_first_fraction"]) / 0.05,
@@ -294,10 +296,10 @@ def score(probe: Probe, tr: dict, params, stop_limit: float) -> tuple[float, dic
     if r:
         out["emg"] = emg_shortfall(r)
     weights = {"slap": 10, "ankle": 5, "flat": probe.flat_weight, "grf": probe.grf_weight,
-               "speed": 10, "stance": 3, "double": 3, "heel_first": 10, "trunk": probe.trunk_weight,
-               "regularity": 5, "asymmetry": 3, "stop": 2, "lock": probe.lock_weight,
-               "biphasic": probe.biphasic_weight, "torque": probe.torque_weight,
-               "emg": probe.emg_weight}
+               "speed": probe.speed_weight, "stance": 3, "double": 3, "heel_first": 10,
+               "trunk": probe.trunk_weight, "regularity": 5, "asymmetry": 3, "stop": 2,
+               "lock": probe.lock_weight, "biphasic": probe.biphasic_weight,
+               "torque": probe.torque_weight, "emg": probe.emg_weight}
     cost = sum(weights[k] * v for k, v in out.items())
     out.update(speed_mps=m["speed_mps"], grf_bw=grf, on_stop=on_stop,
                slap_fraction=float((land["lowering"] > SLAP_SPEED).mean()),
@@ -502,6 +504,10 @@ def main(argv=None):
     parser.add_argument("--radius-weight", type=float, default=0.0, metavar="W",
                         help="adds W x search_walk.radius_term (F1's stride-map radii past "
                              "0.97)")
+    parser.add_argument("--speed-weight", type=float, default=10.0,
+                        help="the speed term's weight [per 0.04 m/s past --speed-tolerance]")
+    parser.add_argument("--speed-tolerance", type=float, default=0.04, metavar="M/S",
+                        help="the speed term's hinge: |speed - 1.21 m/s| beyond this costs")
     parser.add_argument("--slow-radius-weight", type=float, default=0.0, metavar="W",
                         help="adds W x search_walk.slow_radius_term (the same of the slow "
                              "variant, sections 12 and 20)")
@@ -520,7 +526,8 @@ def main(argv=None):
                   emg_muscles=tuple(filter(None, args.emg_muscles.split(","))),
                   trunk_limit=args.trunk_limit, trunk_weight=args.trunk_weight,
                   radius_weight=args.radius_weight, slow_seconds=args.slow_seconds,
-                  grf_weight=args.grf_weight, slow_radius_weight=args.slow_radius_weight)
+                  grf_weight=args.grf_weight, slow_radius_weight=args.slow_radius_weight,
+                  speed_weight=args.speed_weight, speed_tolerance=args.speed_tolerance)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)
