@@ -129,10 +129,12 @@ def slow_walk(params) -> dict:
                        (jnp.asarray(0.8), jnp.asarray(0.9)))
     out = _speed(slow, 30.0)
     n = floquet.stride_steps(slow)
-    radii, status = jax.jit(lambda p: floquet.section_radii(p, n, SLOW_SECTIONS))(slow)
-    up = int(status) == 0 and not out["fell"]
-    out["stride_map_radii"] = np.asarray(radii).tolist() if up else None
     out["sections_s"] = [k * n * float(slow.config.dt) for k in SLOW_SECTIONS]
+    out["stride_map_radii"] = None
+    if not out["fell"]:
+        radii, status = jax.jit(lambda p: floquet.section_radii(p, n, SLOW_SECTIONS))(slow)
+        if int(status) == 0:
+            out["stride_map_radii"] = np.asarray(radii).tolist()
     return out
 
 

@@ -145,6 +145,7 @@ from sbbw_jax import costs, fit, floquet, sweep
 from sbbw_jax.constants import BFS, GC, GM, IP, LOA, REG, SO, TA, VA
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import assess_walk  # noqa: E402
 import cma_stage  # noqa: E402
 import fit_walk  # noqa: E402
 import shipping  # noqa: E402
@@ -428,7 +429,7 @@ RADIUS_TARGET = 0.97  # `radius_term`'s hinge: a margin inside the unit circle
 RADIUS_FALLEN = 1.0  # `radius_term` a section of a walk that is down by its last section
 
 
-SLOW_RADIUS_SECTIONS = (12, 20)  # the slow variant's sections (1.25 s strides: t = 15, 25 s)
+SLOW_RADIUS_SECTIONS = assess_walk.SLOW_SECTIONS  # those point 3's row reports: t = 15, 25 s
 SLOW_STRIDE_STEPS = floquet.stride_steps(slow_params(START))
 SLOW_RADIUS_FALLEN = 3.0  # `slow_radius_term` a section if down, and its cap: log(19.5 / 0.97)
 
