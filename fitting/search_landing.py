@@ -459,7 +459,8 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     (out / "changes.txt").write_text(
         f"Values moved from the set '{base_name}' by fitting/search_landing.py "
         f"(--knobs {probe.name}{held}; the\nruns of docs/notes/2026-12-12-emg.md, sessions "
-        f"19-20 and 28-33); every other value is '{base_name}''s.\n\n"
+        f"19-20 and 28-33, and of docs/notes/2026-12-12-floquet.md,\nsessions 34-35); every "
+        f"other value is '{base_name}''s.\n\n"
         + fit.format_changes(changes) + "\n")
     return params
 

@@ -23,8 +23,8 @@ RECORDS = "fitting/records/2026-12-24-"
 EXPORTS = [
     ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-tr2g1.npy", "heel_trunk", "swing_phase,swing_width",
-     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-tr2g1-launch-standing.json"),
+    ("walk_fow", RECORDS + "fow-landing-sr6-sr8-mid.npy", "heel_trunk", "swing_phase,swing_width",
+     RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-mid-launch-standing.json"),
 ]
 SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
@@ -181,6 +181,16 @@ def test_held_knobs_keep_the_bases_values_and_unknown_names_are_refused():
     assert float(p.contact.heel_pad[0]) == pytest.approx(0.5 + 0.3 * 0.7, rel=1e-6)
     with pytest.raises(ValueError, match="hold: \\['swing_GM'\\] not among the 'heel' knobs"):
         search_landing.Probe("heel", hold=("swing_GM",))
+
+
+def test_walk_fows_knobs_are_the_midpoint_of_two_searched_records():
+    """`walk_fow`'s knob record (session 35) is the midpoint of the slow-radius searches sr6 and
+    sr8 in the unit cube (floquet notebook, session 35: sr6 misses point 1's speed in float64,
+    sr8 point 8's ground force; their midpoint meets both)."""
+    sr6, sr8, mid = (np.load(ROOT / (RECORDS + f"fow-landing-{name}.npy"))
+                     for name in ("sr6-notshipped", "sr8-notshipped", "sr6-sr8-mid"))
+    np.testing.assert_allclose(mid, 0.5 * sr6 + 0.5 * sr8, rtol=1e-15, atol=0)
+    assert np.max(np.abs(sr6 - sr8)) > 0.01  # two different points, not one record twice
 
 
 @pytest.mark.parametrize("name, record, knobs, hold, base, start_up", EXPORTS)
