@@ -75,20 +75,24 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
 
 
 def main(doc: str, default_out: str, search, export, argv=None, alternatives=None):
-    """Command line of a start-up search: `search(base, out) -> knobs` then
-    `export(base, knobs, out, ship=False)`, or with `--export KNOBS.npy` only the export
-    (`--ship`: into the package). `alternatives`: {flag: (help, search)}, searches the flag
-    runs in place of `search`."""
+    """Command line of a start-up search: `search(base, out, scale) -> knobs` (`--scale`: the
+    generations' multiplier, 1 by default) then `export(base, knobs, out, ship=False)`, or with
+    `--export KNOBS.npy` only the export (`--ship`: into the package). `alternatives`: {flag:
+    (help, search)}, searches the flag runs in place of `search`."""
     parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--params", default="walk", help="the set whose start is searched")
     parser.add_argument("--out", default=default_out)
     parser.add_argument("--export", metavar="KNOBS.npy", help="only write the set from knobs")
     parser.add_argument("--ship", action="store_true",
                         help="with --export: copy the set into sbbw_jax/data/params")
+    parser.add_argument("--scale", type=float, default=1.0,
+                        help="multiplies every stage's generations (0 < scale <= 1; at least 1)")
     alternatives = alternatives or {}
     for flag, (text, _) in alternatives.items():
         parser.add_argument(flag, action="store_true", help=text)
     args = parser.parse_args(argv)
+    if not 0 < args.scale <= 1:
+        parser.error(f"--scale must be in (0, 1], got {args.scale}")
     for flag, (_, other) in alternatives.items():
         if getattr(args, flag.lstrip("-").replace("-", "_")):
             search = other
@@ -98,4 +102,4 @@ def main(doc: str, default_out: str, search, export, argv=None, alternatives=Non
     if args.export:
         export(base, np.load(args.export), out, args.ship)
     else:
-        export(base, search(base, out), out, False)
+        export(base, search(base, out, args.scale), out, False)

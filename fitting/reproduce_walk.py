@@ -12,7 +12,9 @@
    and the COM channel's F2 x1.15 (`lyapunov-c`), the regularity hinge (`regularity-c`, its
    pulse searched at a quarter of the generations), and the stride map's radii with the keep
    hinges (`radius-*`; the last at radius weight 100, its own pulse searched in full). Its
-   knobs exported with its pulse are the shipped set's counterpart (`walk.json`).
+   knobs exported with its pulse are the counterpart of the set shipped in sessions 13-26
+   (`walk.json`); `fitting/reproduce_sets.py` goes on from its knobs (`--start
+   OUT/radius-r6.npy`) to today's `walk` and `walk_fow`.
 
 Writes each stage's knobs and cost history, the exported sets (`walk.json`, `changes.txt`,
 `standing.changes.txt`, `initiation.changes.txt`; `stage6/` and `NAME-init/`, NAME each

@@ -29,3 +29,27 @@ def test_only_the_free_coordinates_move_and_they_reach_the_minimum(tmp_path):
     assert len(history) == 40
     assert history[-1]["best"] == evaluate(best[None])[0]
     assert all(a["best"] >= b["best"] for a, b in zip(history, history[1:]))
+
+
+def test_the_command_line_passes_its_scale_to_the_search_and_refuses_one_past_1(tmp_path,
+                                                                                 capsys):
+    """`main`'s `--scale` reaches `search(base, out, scale)` (a start-up search's generations
+    multiplier) and the exported knobs are the search's; a scale past 1 is refused by name."""
+    seen = {}
+
+    def search(base, out, scale):
+        seen["scale"] = scale
+        return np.full(3, 0.25)
+
+    def export(base, u, out, ship):
+        seen["u"], seen["ship"] = u, ship
+
+    cma_stage.main("a search", str(tmp_path), search, export,
+                   argv=["--params", "paper", "--out", str(tmp_path), "--scale", "0.05"])
+    assert seen["scale"] == 0.05 and not seen["ship"]
+    np.testing.assert_array_equal(seen["u"], np.full(3, 0.25))
+    try:
+        cma_stage.main("a search", str(tmp_path), search, export, argv=["--scale", "2"])
+    except SystemExit:
+        pass
+    assert "--scale must be in (0, 1], got 2.0" in capsys.readouterr().err
