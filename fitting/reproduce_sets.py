@@ -25,7 +25,9 @@ its recorded inputs and compares with its recorded output.
 Two steps are not quite what was run: r501 ran on a `search_walk.py` patched by hand with the
 anchor rule before `--slip-anchor` existed (the same arithmetic), and sr8 was stopped after 21
 generations (its `--generations 21`). The exports of r501 and r511 before their start-up searches
-are inferred (the notebook gives only the searches).
+are inferred (the notebook gives only the searches), and r501's pulse search ran on a standing
+schedule that no record holds (calibration notebook, session 35), so from there on the start-up
+searches start elsewhere than their records did.
 
 Usage: python fitting/reproduce_sets.py --out fitting/out/reproduce-sets [--scale 1.0]
   [--start KNOBS.npy] [--until NAME]
