@@ -83,8 +83,8 @@ class Step:
 
     @property
     def makes_set(self) -> bool:
-        return self.kind in ("export_walk", "export_landing", "standing", "initiation",
-                             "launch") or self.record.endswith(".json")
+        """Whether the step writes a set (`OUT/NAME/walk.json`) rather than knobs."""
+        return self.kind in ("export_walk", "export_landing", "standing", "initiation", "launch")
 
 
 def _walk_knob(name):
