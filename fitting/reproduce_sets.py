@@ -93,9 +93,7 @@ def _walk_knob(name):
 
 def _walk_unit(name, value):
     """`search_walk`'s unit-cube coordinate of knob `name` at `value`."""
-    i = _walk_knob(name)
-    lo, hi = search_walk._scaled(search_walk.LOWER)[i], search_walk._scaled(search_walk.UPPER)[i]
-    return (float(search_walk._scaled(np.full(len(search_walk.KNOBS), value))[i]) - lo) / (hi - lo)
+    return float(search_walk.to_unit(np.full(len(search_walk.KNOBS), value))[_walk_knob(name)])
 
 
 def _landing(knobs):

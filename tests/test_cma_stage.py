@@ -5,6 +5,7 @@ import pathlib
 import sys
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "fitting"))
 import cma_stage  # noqa: E402
@@ -48,8 +49,6 @@ def test_the_command_line_passes_its_scale_to_the_search_and_refuses_one_past_1(
                    argv=["--params", "paper", "--out", str(tmp_path), "--scale", "0.05"])
     assert seen["scale"] == 0.05 and not seen["ship"]
     np.testing.assert_array_equal(seen["u"], np.full(3, 0.25))
-    try:
+    with pytest.raises(SystemExit):
         cma_stage.main("a search", str(tmp_path), search, export, argv=["--scale", "2"])
-    except SystemExit:
-        pass
     assert "--scale must be in (0, 1], got 2.0" in capsys.readouterr().err
