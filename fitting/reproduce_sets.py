@@ -14,11 +14,14 @@ sessions 13-26 (`radius-r6`). `CHAIN` goes on from there, in the order the steps
   midpoint, and the export (`walk_fow`).
 
 Each step is the command that was run, with its seed, and writes `OUT/NAME.npy` (knobs) or
-`OUT/NAME/walk.json` (a set); a step whose output exists is skipped, so a rerun after an
-interruption goes on from the last finished step. `summary.json` gives each step's wall time,
-final cost and distance from the record it reruns (`Step.record`); `cost_curves.png` plots
-every search's cost against wall time. A rerun on another software stack finds a gait of the
-same kind, not the same bits (the searches are chaotic; calibration notebook, session 8).
+`OUT/NAME/walk.json` (a set) and, when it finishes, a marker `OUT/done/NAME.json` (its wall
+time); a step with a marker is skipped, so a rerun after an interruption goes on from the last
+finished step (an interrupted one starts again: its searches write their best point as they
+go, so an output file alone does not mean a finished step). `summary.json` gives each step's
+wall time, final cost and distance from the record it reruns (`Step.record`);
+`cost_curves.png` plots every search's cost against wall time. A rerun on another software
+stack finds a gait of the same kind, not the same bits (the searches are chaotic; calibration
+notebook, session 8).
 The steps' records are in `fitting/records`; `check_edits()` (a test) applies every hand edit to
 its recorded inputs and compares with its recorded output.
 
@@ -456,22 +459,19 @@ def main(argv=None):
     for step in CHAIN[1:CHAIN.index(STEPS[args.until]) + 1]:
         if step.kind == "given":
             continue
-        began = time.time()
-        if output(out, step.name).exists():
-            print(f"{step.name}: done before, skipped", file=sys.stderr, flush=True)
-        else:
-            run_step(step, out, args.scale, start)
+        wall = reproduce_walk.once(out, step.name,
+                                   lambda: run_step(step, out, args.scale, start))
         found = histories(step, out)
         curves.update(found)
-        summary.append({"step": step.name, "kind": step.kind,
-                        "wall_s": round(time.time() - began, 1),
+        summary.append({"step": step.name, "kind": step.kind, "wall_s": wall,
                         **({"final_cost": [h[-1]["best"] for h in found.values()]}
                            if found else {}),
                         **distance(step, out)})
         print(f"{step.name}: {summary[-1]['wall_s']:.0f} s", file=sys.stderr, flush=True)
     if curves:
         reproduce_walk.plot_curves(out, curves)
-    result = {"total_wall_s": round(time.time() - t0, 1), "scale": args.scale,
+    result = {"total_wall_s": round(sum(s["wall_s"] for s in summary), 1),
+              "this_run_wall_s": round(time.time() - t0, 1), "scale": args.scale,
               "start": str(start), "steps": summary}
     (out / "summary.json").write_text(json.dumps(result, indent=1))
     print(json.dumps(result, indent=1))

@@ -25,7 +25,9 @@ distance of the rerun's knobs from `SHIPPED_KNOBS`, the shipped walking knobs, a
 Assess the result with `python fitting/assess_walk.py --params OUT/walk.json --out OUT/assess`.
 
 Usage: python fitting/reproduce_walk.py --out fitting/out/reproduce [--scale 1.0]
-  (`--scale` multiplies every stage's generation count; 0.05 is a smoke run.)
+  (`--scale` multiplies every stage's generation count; 0.05 is a smoke run.) An interrupted
+  run resumes where it stopped when rerun with the same `--out`: each finished search or
+  export leaves a marker in `OUT/done/` (its wall time) and is skipped.
 """
 
 import argparse
@@ -117,6 +119,22 @@ def times_knob(knobs, name: str, factor: float) -> np.ndarray:
     return knobs
 
 
+def once(out: pathlib.Path, name: str, work) -> float:
+    """Run `work()` unless a run of the chain into `out` finished it before (its marker
+    `OUT/done/NAME.json`); returns the wall time [s] of the run that did it. A step interrupted
+    before its marker is written runs again from its start."""
+    marker = out / "done" / f"{name}.json"
+    if marker.exists():
+        print(f"{name}: done before, skipped", file=sys.stderr, flush=True)
+        return json.loads(marker.read_text())["wall_s"]
+    began = time.time()
+    work()
+    wall = round(time.time() - began, 1)
+    marker.parent.mkdir(exist_ok=True)
+    marker.write_text(json.dumps({"wall_s": wall}))
+    return wall
+
+
 def plot_curves(out: pathlib.Path, histories):
     """Best cost so far against wall time, one panel per stage."""
     columns = 4
@@ -135,7 +153,6 @@ def plot_curves(out: pathlib.Path, histories):
             ax.legend(fontsize="x-small")
         low = min(h["best"] for h in history)
         ax.set_ylim(low - 0.1 * abs(low) - 0.5, max(h["best"] for h in history[:1]) + 1)
-    fig.tight_layout()
     fig.savefig(out / "cost_curves.png", dpi=100)
 
 
@@ -153,37 +170,43 @@ def main(argv=None):
     knobs = search_walk.to_unit([k[3] for k in search_walk.KNOBS])
     stages, histories, t0 = [], {}, time.time()
 
-    def record(name, start, **info):
+    def searched(name, run_search, **info):
+        """One knob search (`run_search(path)`), skipped if done before; its best knobs."""
+        wall = once(out, name, lambda: run_search(out / f"{name}.npy"))
         histories[name] = json.loads((out / f"{name}.history.json").read_text())
-        stages.append({"stage": name, **info, "wall_s": round(time.time() - start, 1),
+        stages.append({"stage": name, **info, "wall_s": wall,
                        "final_cost": histories[name][-1]["best"]})
-        print(f"{name}: {stages[-1]['wall_s']:.0f} s, cost {stages[-1]['final_cost']:.4f}",
-              file=sys.stderr, flush=True)
+        print(f"{name}: {wall:.0f} s, cost {stages[-1]['final_cost']:.4f}", file=sys.stderr,
+              flush=True)
+        return search_walk.load_knobs(out / f"{name}.npy")
 
     def start_up(folder: pathlib.Path, searches, scale: float):
         """The start-up searches on folder/walk.json at `scale`; their set overwrites it."""
         for name, module, search in searches:
-            start, base = time.time(), sbbw_jax.load_params(folder / "walk.json")
-            sub = folder / name
-            sub.mkdir(exist_ok=True)
-            module.export(base, search(base, sub, scale), folder, ship=False)
-            for stage in sorted(sub.glob("*.history.json")):
+            def work():
+                base = sbbw_jax.load_params(folder / "walk.json")
+                (folder / name).mkdir(exist_ok=True)
+                module.export(base, search(base, folder / name, scale), folder, ship=False)
+            wall = once(out, f"{folder.name}-{name}", work)
+            for stage in sorted((folder / name).glob("*.history.json")):
                 histories[f"{folder.name}-{name}-{stage.name.split('.')[0]}"] = \
                     json.loads(stage.read_text())
-            stages.append({"stage": f"{folder.name}-{name}",
-                           "wall_s": round(time.time() - start, 1),
+            stages.append({"stage": f"{folder.name}-{name}", "wall_s": wall,
                            "final_cost": histories[next(reversed(histories))][-1]["best"]})
-            print(f"{folder.name}-{name}: {stages[-1]['wall_s']:.0f} s", file=sys.stderr,
-                  flush=True)
+            print(f"{folder.name}-{name}: {wall:.0f} s", file=sys.stderr, flush=True)
+
+    def export_into(folder: pathlib.Path, knobs, **options):
+        """`search_walk.export` once: the start-up searches then overwrite the set."""
+        folder.mkdir(exist_ok=True)
+        once(out, f"{folder.name}-export", lambda: search_walk.export(knobs, folder, **options))
 
     for name, seconds, cost, generations, sigma, seed in STAGES:
-        n, start = max(1, round(generations * args.scale)), time.time()
-        knobs = search_walk.search(seconds, cost, n, knobs, sigma, seed, out / f"{name}.npy",
-                                   n_free=search_walk.ORIGINAL_KNOBS)
-        record(name, start, horizon_s=seconds, cost=cost.__name__, generations=n)
+        n = max(1, round(generations * args.scale))
+        knobs = searched(name, lambda path: search_walk.search(
+            seconds, cost, n, knobs, sigma, seed, path, n_free=search_walk.ORIGINAL_KNOBS),
+            horizon_s=seconds, cost=cost.__name__, generations=n)
     stage6 = knobs
-    (out / "stage6").mkdir(exist_ok=True)
-    search_walk.export(knobs, out / "stage6")
+    export_into(out / "stage6", knobs)
     start_up(out / "stage6", (("standing", search_standing, search_standing.search_both),
                               ("initiation", search_initiation, search_initiation.search)),
              args.scale)
@@ -191,16 +214,15 @@ def main(argv=None):
     for step in REFINEMENTS:
         for name, factor in step.scale:
             knobs = times_knob(knobs, name, factor)
-        n, start = max(1, round(step.generations * args.scale)), time.time()
-        knobs = search_walk.search(step.seconds, fit_walk.humanlike, n, knobs, step.sigma,
-                                   step.seed, out / f"{step.name}.npy", robust=ROBUST,
-                                   **step.options)
-        record(step.name, start, horizon_s=step.seconds, cost="humanlike", generations=n,
-               **{k: v for k, v in step.options.items() if k.endswith("_weight")})
+        n = max(1, round(step.generations * args.scale))
+        knobs = searched(step.name, lambda path: search_walk.search(
+            step.seconds, fit_walk.humanlike, n, knobs, step.sigma, step.seed, path,
+            robust=ROBUST, **step.options),
+            horizon_s=step.seconds, cost="humanlike", generations=n,
+            **{k: v for k, v in step.options.items() if k.endswith("_weight")})
         if step.pulse:
             folder = out / f"{step.name}-init"
-            folder.mkdir(exist_ok=True)
-            search_walk.export(knobs, folder, start_from=pulse_from)
+            export_into(folder, knobs, start_from=pulse_from)
             start_up(folder, (("initiation", search_initiation, search_initiation.search),),
                      step.pulse * args.scale)
             pulse_from = folder / "walk.json"
@@ -208,7 +230,8 @@ def main(argv=None):
     shutil.copy(pulse_from.parent / "initiation.changes.txt", out / "initiation.changes.txt")
     shutil.copy(out / "stage6" / "standing.changes.txt", out / "standing.changes.txt")
     plot_curves(out, histories)
-    summary = {"total_wall_s": round(time.time() - t0, 1), "stages": stages}
+    summary = {"total_wall_s": round(sum(s["wall_s"] for s in stages), 1),
+               "this_run_wall_s": round(time.time() - t0, 1), "stages": stages}
     for label, path, mine in (("shipped", SHIPPED_KNOBS, knobs), ("stage6", STAGE6_KNOBS, stage6)):
         theirs = search_walk.load_knobs(path)
         summary[f"knob_distance_to_{label}"] = {

@@ -1,8 +1,11 @@
 """fitting/reproduce_sets.py: the chain from radius-r6 to the shipped `walk` and `walk_fow`."""
 
+import json
 import pathlib
 import sys
+import time
 
+import numpy as np
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -54,3 +57,36 @@ def test_a_scale_outside_0_1_is_refused(capsys):
     with pytest.raises(SystemExit):
         reproduce_sets.main(["--scale", "1.5", "--out", "unused"])
     assert "--scale must be in (0, 1], got 1.5" in capsys.readouterr().err
+
+
+def test_an_interrupted_step_runs_again_and_a_finished_one_keeps_its_wall_time(tmp_path,
+                                                                               monkeypatch):
+    """A step whose search was cut off (its best point already on disk, no marker) runs again
+    on the rerun; once finished it is skipped, and the summary keeps the wall time of the run
+    that did it."""
+    record = np.load(ROOT / reproduce_sets.STEPS["r501"].record)
+    calls = []
+
+    def interrupted(step, out, scale, start):
+        calls.append(step.name)
+        np.save(reproduce_sets.output(out, step.name), record * 0.5)  # a search's best so far
+        raise KeyboardInterrupt
+
+    def finished(step, out, scale, start):
+        calls.append(step.name)
+        time.sleep(0.2)
+        np.save(reproduce_sets.output(out, step.name), record)
+
+    def forbidden(step, out, scale, start):
+        raise AssertionError(f"{step.name} ran again")
+
+    argv = ["--out", str(tmp_path), "--until", "r501"]
+    monkeypatch.setattr(reproduce_sets, "run_step", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce_sets.main(argv)
+    for run_step in (finished, forbidden):
+        monkeypatch.setattr(reproduce_sets, "run_step", run_step)
+        reproduce_sets.main(argv)
+        (entry,) = json.loads((tmp_path / "summary.json").read_text())["steps"]
+        assert 0.2 <= entry["wall_s"] < 5 and entry["max_abs_unit"] == 0.0
+    assert calls == ["r501", "r501"]
