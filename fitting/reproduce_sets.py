@@ -407,9 +407,10 @@ def run_step(step: Step, out: pathlib.Path, scale: float, start: pathlib.Path):
 
 
 def distance(step: Step, out: pathlib.Path) -> dict:
-    """The step's output against its record: unit-cube distance (knobs), or for a set the
-    number of its parameter arrays that differ, the largest relative difference of a value
-    and whether the files are the same bytes."""
+    """The step's output against its record: unit-cube distance (knobs; a standing search's
+    stage knobs where its record is those), or for a set the number of its parameter arrays
+    that differ, the largest relative difference of a value and whether the files are the
+    same bytes."""
     if not step.record:
         return {}
     mine, theirs = output(out, step.name), ROOT / step.record
@@ -420,7 +421,9 @@ def distance(step: Step, out: pathlib.Path) -> dict:
         return {"record": step.record, "same_bytes": mine.read_bytes() == theirs.read_bytes(),
                 "arrays_differing": int(np.sum(np.asarray(rel) > 0)),
                 "max_rel_difference": float(max(rel))}
-    if theirs.suffix != ".npy" or step.makes_set:
+    if step.kind == "standing" and theirs.suffix == ".npy":  # the record is a stage's knobs
+        mine = out / step.name / f"{theirs.stem.rsplit('-', 1)[1]}.npy"
+    elif theirs.suffix != ".npy" or step.makes_set:
         return {"record": step.record}
     a, b = np.load(mine), np.load(theirs)
     return {"record": step.record, "max_abs_unit": float(np.max(np.abs(a - b))),

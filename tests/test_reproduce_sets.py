@@ -90,3 +90,15 @@ def test_an_interrupted_step_runs_again_and_a_finished_one_keeps_its_wall_time(t
         (entry,) = json.loads((tmp_path / "summary.json").read_text())["steps"]
         assert 0.2 <= entry["wall_s"] < 5 and entry["max_abs_unit"] == 0.0
     assert calls == ["r501", "r501"]
+
+
+def test_a_standing_search_is_compared_by_the_stage_knobs_its_record_holds(tmp_path):
+    """r501's standing search is recorded as its stage-B knobs, not as a set: the distance reads
+    the run's `r501-standing/stageB.npy`."""
+    step = reproduce_sets.STEPS["r501-standing"]
+    record = np.load(ROOT / step.record)
+    (tmp_path / step.name).mkdir()
+    np.save(tmp_path / step.name / "stageB.npy", record)
+    assert reproduce_sets.distance(step, tmp_path)["max_abs_unit"] == 0.0
+    np.save(tmp_path / step.name / "stageB.npy", record + 0.25)
+    assert reproduce_sets.distance(step, tmp_path)["max_abs_unit"] == pytest.approx(0.25)
