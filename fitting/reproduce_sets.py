@@ -17,11 +17,11 @@ Each step is the command that was run, with its seed, and writes `OUT/NAME.npy` 
 `OUT/NAME/walk.json` (a set) and, when it finishes, a marker `OUT/done/NAME.json` (its wall
 time); a step with a marker is skipped, so a rerun after an interruption goes on from the last
 finished step (an interrupted one starts again: its searches write their best point as they
-go, so an output file alone does not mean a finished step). `summary.json` gives each step's
-wall time, final cost and distance from the record it reruns (`Step.record`);
-`cost_curves.png` plots every search's cost against wall time. A rerun on another software
-stack finds a gait of the same kind, not the same bits (the searches are chaotic; calibration
-notebook, session 8).
+go, so an output file alone does not mean a finished step). `summary.json`, rewritten after
+each step, gives each finished step's wall time, final cost and distance from the record it
+reruns (`Step.record`); `cost_curves.png` plots every search's cost against wall time. A
+rerun on another software stack finds a gait of the same kind, not the same bits (the
+searches are chaotic; calibration notebook, session 8).
 The steps' records are in `fitting/records`; `check_edits()` (a test) applies every hand edit to
 its recorded inputs and compares with its recorded output.
 
@@ -459,6 +459,16 @@ def main(argv=None):
     out = pathlib.Path(args.out).resolve()
     (out / "logs").mkdir(parents=True, exist_ok=True)
     start, summary, curves, t0 = pathlib.Path(args.start).resolve(), [], {}, time.time()
+
+    def write_summary(finished: bool) -> dict:
+        """`summary.json`, rewritten after every step: a chain that spans sessions can be
+        read while it runs."""
+        result = {"finished": finished, "total_wall_s": round(sum(s["wall_s"] for s in summary), 1),
+                  "this_run_wall_s": round(time.time() - t0, 1), "scale": args.scale,
+                  "start": str(start), "steps": summary}
+        (out / "summary.json").write_text(json.dumps(result, indent=1))
+        return result
+
     for step in CHAIN[1:CHAIN.index(STEPS[args.until]) + 1]:
         if step.kind == "given":
             continue
@@ -471,13 +481,10 @@ def main(argv=None):
                            if found else {}),
                         **distance(step, out)})
         print(f"{step.name}: {summary[-1]['wall_s']:.0f} s", file=sys.stderr, flush=True)
+        write_summary(finished=False)
     if curves:
         reproduce_walk.plot_curves(out, curves)
-    result = {"total_wall_s": round(sum(s["wall_s"] for s in summary), 1),
-              "this_run_wall_s": round(time.time() - t0, 1), "scale": args.scale,
-              "start": str(start), "steps": summary}
-    (out / "summary.json").write_text(json.dumps(result, indent=1))
-    print(json.dumps(result, indent=1))
+    print(json.dumps(write_summary(finished=True), indent=1))
 
 
 if __name__ == "__main__":

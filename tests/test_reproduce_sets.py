@@ -87,7 +87,9 @@ def test_an_interrupted_step_runs_again_and_a_finished_one_keeps_its_wall_time(t
     for run_step in (finished, forbidden):
         monkeypatch.setattr(reproduce_sets, "run_step", run_step)
         reproduce_sets.main(argv)
-        (entry,) = json.loads((tmp_path / "summary.json").read_text())["steps"]
+        summary = json.loads((tmp_path / "summary.json").read_text())
+        (entry,) = summary["steps"]
+        assert summary["finished"] and summary["total_wall_s"] == entry["wall_s"]
         assert 0.2 <= entry["wall_s"] < 5 and entry["max_abs_unit"] == 0.0
     assert calls == ["r501", "r501"]
 
