@@ -4,6 +4,7 @@ command line (`main`).
 """
 
 import argparse
+import hashlib
 import json
 import pathlib
 import sys
@@ -14,6 +15,7 @@ import numpy as np
 from cmaes import CMA
 
 import sbbw_jax
+from sbbw_jax import checkpoint as checkpoint_io
 
 POPULATION = 16
 
@@ -30,11 +32,15 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
     nothing beats it. The best point goes to `path`, the cost history (per generation: wall
     time, best so far, the generation's best) to `path` with suffix `.history.json` and, with
     `save_mean`, the CMA-ES mean to suffix `.mean.npy`.
+
+    After every generation the whole search (CMA-ES state and RNG, best point, history) is
+    checkpointed to `path` with suffix `.ckpt`. A rerun with the same arguments resumes from
+    it and ends where an uninterrupted search would, bit for bit (see `_resumed`); a
+    checkpoint of other arguments or of another `evaluate` is set aside and the search starts
+    afresh. The history's wall times then run on from the checkpoint's.
     """
     path, mean = pathlib.Path(path), np.asarray(mean, dtype=float)
     free = np.arange(len(mean)) if free is None else np.asarray(free, dtype=int)
-    cma = CMA(mean=np.clip(mean[free], 0.01, 0.99), sigma=sigma, seed=seed,
-              bounds=np.array([[0.0, 1.0]] * free.size), population_size=population)
 
     def point(x):  # `mean` with the searched coordinates set to x
         full = mean.copy()
@@ -47,12 +53,21 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
         cost = np.asarray(cost)
         return np.where(np.isfinite(cost), cost, 1e3), extra
 
-    t0, best, history = time.time(), (np.inf, None), []
-    if start_competes:
-        cost = costs(np.repeat(mean[None], population, 0))[0]
-        best = (float(cost[0]) if cost[0] < 1e3 else np.inf, mean)
-        np.save(path, mean)
-    for g in range(generations):
+    checkpoint = path.with_suffix(".ckpt")
+    settings = _fingerprint(mean, sigma, seed, population, free, start_competes, diagnostic)
+    t0, resumed = time.time(), _resumed(checkpoint, settings, generations, costs)
+    if resumed is not None:
+        cma, best, history, done = resumed
+        t0 -= history[-1]["wall_s"]
+    else:
+        cma = CMA(mean=np.clip(mean[free], 0.01, 0.99), sigma=sigma, seed=seed,
+                  bounds=np.array([[0.0, 1.0]] * free.size), population_size=population)
+        best, history, done = (np.inf, mean), [], 0
+        if start_competes:
+            cost = costs(np.repeat(mean[None], population, 0))[0]
+            best = (float(cost[0]) if cost[0] < 1e3 else np.inf, mean)
+            np.save(path, mean)
+    for g in range(done, generations):
         xs = np.stack([point(cma.ask()) for _ in range(population)])
         cost, extra = costs(xs)
         cma.tell(list(zip(xs[:, free], cost)))
@@ -68,10 +83,51 @@ def run(evaluate, mean, sigma: float, seed: int, generations: int, path: pathlib
         path.with_suffix(".history.json").write_text(json.dumps(history))
         if save_mean:
             np.save(path.with_suffix(".mean.npy"), point(cma.mean))
+        arrays, scalars = checkpoint_io.cma_state(cma)
+        checkpoint_io.save_checkpoint(
+            checkpoint, {**arrays, "best_x": best[1], "last_xs": xs, "last_costs": cost},
+            {"settings": settings, "generation": g + 1, "best_cost": best[0],
+             "history": history, "cma": scalars})
         note = "" if diagnostic is None else f" ({diagnostic} {entry[diagnostic]:.3g})"
         print(f"{path.stem} gen {g} {entry['wall_s']:.0f} s best {best[0]:.4f}{note}",
               file=sys.stderr, flush=True)
     return best[1]
+
+
+def _fingerprint(mean, sigma, seed, population, free, start_competes, diagnostic) -> str:
+    """The hash of a search's arguments (all but `generations`: a longer rerun goes on)."""
+    h = hashlib.sha256(json.dumps([float(sigma), int(seed), int(population),
+                                   bool(start_competes), diagnostic]).encode())
+    checkpoint_io.hash_arrays(h, [np.asarray(mean, dtype=float), free])
+    return h.hexdigest()
+
+
+def _resumed(checkpoint: pathlib.Path, settings: str, generations: int, costs):
+    """(cma, best, history, generations done) from `checkpoint`, or None to start
+    afresh: no checkpoint, an unreadable one, one of other arguments, one past `generations`,
+    or one whose last generation `costs` no longer reproduces to the bit (`evaluate` has
+    changed; a batch of the same points is evaluated alike, so this costs one generation)."""
+    if not checkpoint.exists():
+        return None
+    try:
+        saved = checkpoint_io.load_checkpoint(checkpoint)
+    except checkpoint_io.CheckpointError as e:
+        print(f"{checkpoint}: {e}; starting afresh", file=sys.stderr, flush=True)
+        return None
+    meta, arrays = saved.meta, saved.arrays
+    if meta["settings"] != settings or meta["generation"] > generations:
+        print(f"{checkpoint}: another search's (arguments or generations differ); starting "
+              "afresh", file=sys.stderr, flush=True)
+        return None
+    if not np.array_equal(costs(arrays["last_xs"])[0], arrays["last_costs"]):
+        print(f"{checkpoint}: its last generation costs differently now (the evaluator has "
+              "changed); starting afresh", file=sys.stderr, flush=True)
+        return None
+    best_cost = np.inf if meta["best_cost"] is None else meta["best_cost"]
+    print(f"{checkpoint}: resuming after generation {meta['generation'] - 1}",
+          file=sys.stderr, flush=True)
+    return (checkpoint_io.restore_cma(arrays, meta["cma"]), (best_cost, arrays["best_x"]),
+            meta["history"], meta["generation"])
 
 
 def main(doc: str, default_out: str, search, export, argv=None, alternatives=None):

@@ -16,8 +16,10 @@ sessions 13-26 (`radius-r6`). `CHAIN` goes on from there, in the order the steps
 Each step is the command that was run, with its seed, and writes `OUT/NAME.npy` (knobs) or
 `OUT/NAME/walk.json` (a set) and, when it finishes, a marker `OUT/done/NAME.json` (its wall
 time); a step with a marker is skipped, so a rerun after an interruption goes on from the last
-finished step (an interrupted one starts again: its searches write their best point as they
-go, so an output file alone does not mean a finished step). `summary.json`, rewritten after
+finished step (an output file alone does not mean a finished step: searches write their
+best point as they go). An interrupted step runs again, and its CMA-ES searches resume from
+their checkpoints (`cma_stage.run`), losing at most the generation in flight; its marker then
+holds the wall time of the run that finished it. `summary.json`, rewritten after
 each step, gives each finished step's wall time, final cost and distance from the record it
 reruns (`Step.record`); `cost_curves.png` plots every search's cost against wall time. A
 rerun on another software stack finds a gait of the same kind, not the same bits (the

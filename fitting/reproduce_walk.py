@@ -27,7 +27,8 @@ Assess the result with `python fitting/assess_walk.py --params OUT/walk.json --o
 Usage: python fitting/reproduce_walk.py --out fitting/out/reproduce [--scale 1.0]
   (`--scale` multiplies every stage's generation count; 0.05 is a smoke run.) An interrupted
   run resumes where it stopped when rerun with the same `--out`: each finished search or
-  export leaves a marker in `OUT/done/` (its wall time) and is skipped.
+  export leaves a marker in `OUT/done/` (its wall time) and is skipped, and a search cut off
+  resumes from its checkpoint (`cma_stage.run`).
 """
 
 import argparse
@@ -122,7 +123,8 @@ def times_knob(knobs, name: str, factor: float) -> np.ndarray:
 def once(out: pathlib.Path, name: str, work) -> float:
     """Run `work()` unless a run of the chain into `out` finished it before (its marker
     `OUT/done/NAME.json`); returns the wall time [s] of the run that did it. A step interrupted
-    before its marker is written runs again from its start."""
+    before its marker is written runs again (its CMA-ES searches resume from their
+    checkpoints)."""
     marker = out / "done" / f"{name}.json"
     if marker.exists():
         print(f"{name}: done before, skipped", file=sys.stderr, flush=True)

@@ -10,7 +10,8 @@ or an unreadable payload raise `CheckpointError` with the reason; `CheckpointMan
 then falls back to the previous checkpoint and reports the one it refused.
 
 JSON floats are written with `repr`, so Python floats round-trip exactly; arrays keep their
-dtype and bits.
+dtype and bits. `cma_state` and `restore_cma` write a `cmaes.CMA` search (its RNG included) as
+such arrays and meta and read it back, so a resumed search asks the same points.
 """
 
 import dataclasses
@@ -211,3 +212,60 @@ def open_manager(directory: str | os.PathLike | None, keep: int, resume: bool,
         raise ValueError(f"{os.fspath(directory)} already holds checkpoints; pass resume=True "
                          f"to continue that {run}, or use an empty folder")
     return manager
+
+
+def cma_state(cma) -> tuple[dict, dict]:
+    """A `cmaes.CMA`'s full state (attributes and RNG) as (arrays, JSON meta), exactly.
+
+    Pickling is avoided: `CMA.__getstate__` drops the RNG (a resumed run would differ) and
+    loading pickles runs code.
+    """
+    arrays, scalars = {}, {}
+    for name, value in vars(cma).items():
+        if isinstance(value, np.random.RandomState):
+            kind, keys, pos, has_gauss, cached = value.get_state()
+            arrays["cma_rng_keys"] = keys
+            scalars[name] = ["rng", [kind, int(pos), int(has_gauss), float(cached)]]
+        elif isinstance(value, np.ndarray):
+            arrays[f"cma_{name}"] = value
+            scalars[name] = ["array", None]
+        elif value is None:
+            scalars[name] = ["none", None]
+        elif isinstance(value, (bool, np.bool_)):
+            scalars[name] = ["bool", bool(value)]
+        elif isinstance(value, (int, np.integer)):
+            scalars[name] = ["int", int(value)]
+        elif isinstance(value, np.float64):
+            scalars[name] = ["float64", repr(float(value))]
+        elif isinstance(value, float):
+            scalars[name] = ["float", repr(value)]
+        else:
+            raise TypeError(f"cannot checkpoint CMA attribute {name} of type {type(value)}")
+    return arrays, scalars
+
+
+def restore_cma(arrays: dict, scalars: dict):
+    """The `cmaes.CMA` that `cma_state` wrote as (arrays, scalars), bit for bit."""
+    from cmaes import CMA
+
+    cma = CMA.__new__(CMA)
+    state = {}
+    for name, (kind, value) in scalars.items():
+        if kind == "rng":
+            rng = np.random.RandomState()
+            rng.set_state((value[0], arrays["cma_rng_keys"], value[1], value[2], value[3]))
+            state[name] = rng
+        elif kind == "array":
+            state[name] = np.array(arrays[f"cma_{name}"])
+        elif kind == "none":
+            state[name] = None
+        elif kind == "bool":
+            state[name] = value
+        elif kind == "int":
+            state[name] = int(value)
+        elif kind == "float64":
+            state[name] = np.float64(float(value))
+        else:
+            state[name] = float(value)
+    cma.__dict__.update(state)
+    return cma

@@ -48,7 +48,8 @@ import optax
 from jaxtyping import Array, Float
 
 from . import costs as costs_
-from .checkpoint import CheckpointError, dumps_json, hash_arrays, open_manager
+from .checkpoint import (CheckpointError, cma_state, dumps_json, hash_arrays, open_manager,
+                         restore_cma)
 from .constants import STATUS_INVALID
 from .params import ModelParams
 from .provenance import provenance
@@ -731,62 +732,6 @@ def fit_gradient(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *
 # CMA-ES fit
 
 
-def _cma_state(cma) -> tuple[dict, dict]:
-    """A `cmaes.CMA`'s full state (attributes and RNG) as (arrays, JSON meta), exactly.
-
-    Pickling is avoided: `CMA.__getstate__` drops the RNG (a resumed run would differ) and
-    loading pickles runs code.
-    """
-    arrays, scalars = {}, {}
-    for name, value in vars(cma).items():
-        if isinstance(value, np.random.RandomState):
-            kind, keys, pos, has_gauss, cached = value.get_state()
-            arrays["cma_rng_keys"] = keys
-            scalars[name] = ["rng", [kind, int(pos), int(has_gauss), float(cached)]]
-        elif isinstance(value, np.ndarray):
-            arrays[f"cma_{name}"] = value
-            scalars[name] = ["array", None]
-        elif value is None:
-            scalars[name] = ["none", None]
-        elif isinstance(value, (bool, np.bool_)):
-            scalars[name] = ["bool", bool(value)]
-        elif isinstance(value, (int, np.integer)):
-            scalars[name] = ["int", int(value)]
-        elif isinstance(value, np.float64):
-            scalars[name] = ["float64", repr(float(value))]
-        elif isinstance(value, float):
-            scalars[name] = ["float", repr(value)]
-        else:
-            raise TypeError(f"cannot checkpoint CMA attribute {name} of type {type(value)}")
-    return arrays, scalars
-
-
-def _cma_restore(arrays: dict, scalars: dict):
-    from cmaes import CMA
-
-    cma = CMA.__new__(CMA)
-    state = {}
-    for name, (kind, value) in scalars.items():
-        if kind == "rng":
-            rng = np.random.RandomState()
-            rng.set_state((value[0], arrays["cma_rng_keys"], value[1], value[2], value[3]))
-            state[name] = rng
-        elif kind == "array":
-            state[name] = np.array(arrays[f"cma_{name}"])
-        elif kind == "none":
-            state[name] = None
-        elif kind == "bool":
-            state[name] = value
-        elif kind == "int":
-            state[name] = int(value)
-        elif kind == "float64":
-            state[name] = np.float64(float(value))
-        else:
-            state[name] = float(value)
-    cma.__dict__.update(state)
-    return cma
-
-
 def fit_cmaes(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *,
               sigma0: float = 0.3, population_size: int | None = None, seed: int = 0,
               checkpoint_dir: str | None = None, checkpoint_every: int = 5, keep: int = 3,
@@ -830,13 +775,13 @@ def fit_cmaes(problem: FitProblem, curriculum: Sequence[tuple[float, int]], *,
                      "settings": settings, "curriculum": stages,
                      "paths": problem.parametrization.paths})
     else:
-        cma = _cma_restore(ckpt.arrays, ckpt.meta["cma"])
+        cma = restore_cma(ckpt.arrays, ckpt.meta["cma"])
         best_z = np.array(ckpt.arrays["best_z"])
         done, history, best_cost = ckpt.meta["iteration"], ckpt.meta["history"], ckpt.meta[
             "best_cost"]
 
     def save():
-        arrays, scalars = _cma_state(cma)
+        arrays, scalars = cma_state(cma)
         session.save(done, {**arrays, "best_z": best_z},
                      {"history": history, "best_cost": best_cost, "cma": scalars})
 
