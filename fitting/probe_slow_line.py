@@ -34,6 +34,11 @@ def _fall(up):
     return "-" if up == 1 else f"{up * search_walk.VARIANT_SECONDS:.2f} s"
 
 
+def _outcome(metrics):
+    """'fell at T s' or 'ok' for a rollout's gait metrics."""
+    return f"fell at {metrics['fall_time_s']:.2f} s" if metrics["fell"] else "ok"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("a")
@@ -61,9 +66,9 @@ def main(argv=None):
             m = analysis.plausible_cycles(gait_metrics(one, p_i), p_i)
             out.append((m, analysis.failure_mode(trajectory_to_numpy(one), p_i)))
         (mn, _), (ms, fs) = out
-        print(f"a {a:.2f} | nominal {'fell at %.2f s' % mn['fall_time_s'] if mn['fell'] else 'ok'}"
+        print(f"a {a:.2f} | nominal {_outcome(mn)}"
               f", {analysis.fmt(mn['speed_mps'])} m/s, pitch {mn['max_abs_trunk_pitch_deg']:.2f}"
-              f" | slow {'fell at %.2f s' % ms['fall_time_s'] if ms['fell'] else 'ok'}, "
+              f" | slow {_outcome(ms)}, "
               f"{analysis.fmt(ms['speed_mps'])} m/s, {fs} | lesions fall at "
               + ", ".join(f"{name} {_fall(u)}"
                           for name, u in zip(search_walk.LESIONED, np.asarray(lesion_up[i]))),

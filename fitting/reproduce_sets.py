@@ -58,10 +58,9 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import reproduce_walk  # noqa: E402
+import sbbw_jax  # noqa: E402
 import search_landing  # noqa: E402
 import search_walk  # noqa: E402
-
-import sbbw_jax  # noqa: E402
 from sbbw_jax import compile_cache  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent

@@ -43,11 +43,10 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 import fit_walk  # noqa: E402
+import sbbw_jax  # noqa: E402
 import search_initiation  # noqa: E402
 import search_standing  # noqa: E402
 import search_walk  # noqa: E402
-
-import sbbw_jax  # noqa: E402
 from sbbw_jax import compile_cache, report  # noqa: E402
 
 RECORDS = pathlib.Path(__file__).parent / "records"

@@ -20,7 +20,7 @@ from . import body as body_
 from .constants import STATUS_OK
 from .metrics import gait_metrics, trajectory_to_numpy
 from .param_io import load_params, shipped_sets
-from .params import ModelParams, paper_params, with_config
+from .params import ModelParams, with_config
 from .simulate import rollout
 from .state import initial_state
 from .step import Drive
@@ -28,7 +28,6 @@ from .sweep import Member, push_schedule
 from .validate import mark_invalid
 
 DEFAULT_SET = "walk"
-PAPER_LABEL = "paper_params() with speed_mode='planted' (printed parameters; no shipped set)"
 
 
 # ---------------------------------------------------------------------------------------
@@ -38,14 +37,11 @@ PAPER_LABEL = "paper_params() with speed_mode='planted' (printed parameters; no 
 def resolve_params(spec: str | None = None) -> tuple[ModelParams, str]:
     """`(params, label)` for `--params FILE_OR_NAME`.
 
-    None: the shipped "walk" set if `shipped_sets()` has it, else `paper_params()` with
-    `speed_mode="planted"` (the printed joint speeds throw the body backward). A name in
-    `shipped_sets()` loads that set; anything else is a parameter file path.
+    None: the shipped "walk" set. A name in `shipped_sets()` loads that set; anything else is
+    a parameter file path.
     """
     if spec is None:
-        if DEFAULT_SET in shipped_sets():
-            return load_params(DEFAULT_SET), f"shipped set {DEFAULT_SET!r}"
-        return with_config(paper_params(), speed_mode="planted"), PAPER_LABEL
+        return load_params(DEFAULT_SET), f"shipped set {DEFAULT_SET!r}"
     if str(spec) in shipped_sets():
         return load_params(spec), f"shipped set {spec!r}"
     return load_params(spec), f"file {spec}"

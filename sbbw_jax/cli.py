@@ -20,12 +20,11 @@ import numpy as np
 from . import __version__, _xla_cpu, compile_cache, plotting, sweep
 from .metrics import gait_metrics, trajectory_to_numpy
 from .param_io import default_params, load_params
-from .provenance import provenance
 from .params import ModelParams, with_config
+from .provenance import provenance
 from .simulate import n_steps_for, simulate
 from .state import initial_state
 from .step import Drive
-
 
 WALK_EPILOG = """\
 example:
@@ -191,7 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument("--f-pg", type=_positive, help="pattern-generator frequency f_PG [Hz]")
     walk.add_argument("--eta-pg", type=float, help="pattern-generator intensity eta_PG")
     walk.add_argument("--params", type=Path, metavar="FILE",
-                      help="parameter file or shipped set name (default: the shipped \"walk\" set; \"paper\" for the printed values)")
+                      help="parameter file or shipped set name (default: the shipped "
+                           "\"walk\" set; \"paper\" for the printed values)")
     walk.add_argument("--push-newtons", type=float, default=0.0,
                       help="horizontal push at the trunk COM [N], forward positive (default 0)")
     walk.add_argument("--push-phase", type=_fraction, default=0.0,
@@ -240,7 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--kind", choices=("walking", "standing"),
                     help="initial condition (default walking)")
     sw.add_argument("--params", type=Path, metavar="FILE",
-                    help="base parameter file or set name (default: the shipped \"walk\" set; \"paper\" for the printed values)")
+                    help="base parameter file or set name (default: the shipped \"walk\" "
+                         "set; \"paper\" for the printed values)")
     sw.add_argument("--smooth", action="store_true", help="smooth thresholds (hard=False)")
     sw.add_argument("--chunk-size", type=_positive_int,
                     help="members per compiled call (default: all, at most 64)")

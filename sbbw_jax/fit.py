@@ -48,8 +48,14 @@ import optax
 from jaxtyping import Array, Float
 
 from . import costs as costs_
-from .checkpoint import (CheckpointError, cma_state, dumps_json, hash_arrays, open_manager,
-                         restore_cma)
+from .checkpoint import (
+    CheckpointError,
+    cma_state,
+    dumps_json,
+    hash_arrays,
+    open_manager,
+    restore_cma,
+)
 from .constants import STATUS_INVALID
 from .params import ModelParams
 from .provenance import provenance

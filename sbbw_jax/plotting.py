@@ -18,8 +18,7 @@ from matplotlib.figure import Figure
 
 from . import body as body_
 from .constants import JOINTS, LEGS, MUSCLES, STATUS_INVALID
-from .human_data import (SANTUZ_MUSCLES, perry_bursts, santuz_emg, winter_grf,
-                         winter_joint_angles)
+from .human_data import SANTUZ_MUSCLES, perry_bursts, santuz_emg, winter_grf, winter_joint_angles
 from .metrics import trajectory_to_numpy
 from .params import ModelParams
 

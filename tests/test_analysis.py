@@ -107,6 +107,7 @@ def test_plant_vector_round_trip():
 
 def test_section_vector_round_trip_and_tap_order():
     import equinox as eqx
+
     import sbbw_jax
     from sbbw_jax import delays
     p = sbbw_jax.paper_params()

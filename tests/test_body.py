@@ -7,12 +7,11 @@ import numpy as np
 import pytest
 
 import sbbw_jax
+from helpers import SWING_SPEEDS, airborne, total_energy
 from sbbw_jax import body
 from sbbw_jax.contact import ContactState
 from sbbw_jax.dynamics import HeldInputs, dynamics, vector_field
 from sbbw_jax.tree_matrix import TreeMatrix
-
-from helpers import SWING_SPEEDS, airborne, total_energy
 
 
 def test_angle_jacobian_matches_autodiff():

@@ -5,8 +5,7 @@ import os
 import numpy as np
 import pytest
 
-from sbbw_jax.checkpoint import (CheckpointError, CheckpointManager, load_checkpoint,
-                                 save_checkpoint)
+from sbbw_jax.checkpoint import CheckpointError, CheckpointManager, load_checkpoint, save_checkpoint
 
 
 def _arrays(seed=0):

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 import sbbw_jax
+from helpers import airborne
 from sbbw_jax import body, contact
 from sbbw_jax.contact import ContactState
-
-from helpers import airborne
 
 
 @pytest.fixture(scope="module")

@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+
 from helpers import PERTURBATION_RESULTS, ROOT, WALKING_RESULTS, run_all_quick
 
 

@@ -2,6 +2,7 @@
 lesions, cost of transport and stopping (the walking half: `test_experiments.py`)."""
 
 import pytest
+
 from helpers import PERTURBATION_RESULTS, run_all_quick
 
 

@@ -9,7 +9,6 @@ import numpy as np
 import sbbw_jax
 from sbbw_jax import contact, extensions
 from sbbw_jax.constants import GM, IP, TA
-
 from test_neural import PHASES, _isometric_torque
 
 

@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 
 import sbbw_jax
+from helpers import sigkill_after_checkpoint
 from sbbw_jax import fit, transforms
 from sbbw_jax.checkpoint import CheckpointError, CheckpointManager
 from sbbw_jax.params import NEURAL_GROUPS, neural_filter
-
-from helpers import sigkill_after_checkpoint
 
 PROBLEM = textwrap.dedent("""
     import jax

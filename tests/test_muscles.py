@@ -39,7 +39,8 @@ def test_each_muscle_pulls_in_its_anatomical_direction(params, name, leg):
 def test_virtual_work_tension_power_equals_torque_power(params):
     m = params.muscles
     rng = np.random.default_rng(1)
-    theta, theta_dot = jnp.asarray(rng.normal(0, 0.3, (2, 3))), jnp.asarray(rng.normal(0, 2, (2, 3)))
+    theta = jnp.asarray(rng.normal(0, 0.3, (2, 3)))
+    theta_dot = jnp.asarray(rng.normal(0, 2, (2, 3)))
     force = jnp.asarray(rng.uniform(10, 500, (2, 9)))
     rate = jax.jvp(lambda x: muscles.lengths(m, x), (theta,), (theta_dot,))[1]
     np.testing.assert_allclose(rate, muscles.lengthening_rates(m, theta_dot), rtol=1e-12)

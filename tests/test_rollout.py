@@ -10,8 +10,8 @@ import pytest
 
 import sbbw_jax
 from sbbw_jax import contact
-from sbbw_jax.contact import ContactState
 from sbbw_jax.constants import STATUS_FELL, STATUS_OK
+from sbbw_jax.contact import ContactState
 
 SECONDS = 0.5
 

@@ -11,9 +11,8 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
-import search_landing  # noqa: E402
-
 import sbbw_jax  # noqa: E402
+import search_landing  # noqa: E402
 from sbbw_jax.constants import BFL, BFS, IP, KNEE, TA  # noqa: E402
 
 DT = 0.0005

@@ -14,10 +14,8 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
-import search_walk  # noqa: E402
-
 import sbbw_jax  # noqa: E402
-
+import search_walk  # noqa: E402
 from sbbw_jax.constants import REG, SO  # noqa: E402
 
 RECORDS = ROOT / "fitting" / "records"
@@ -96,9 +94,9 @@ def test_pitch_term_is_zero_below_9_deg_and_linear_above():
 def test_emg_shortfall_aligns_the_human_cycle_at_the_runs_own_touch_downs():
     """`--cost humanlike_emg`'s term: 0 for activations shaped like the human envelopes (the
     cycle starting at this run's touch-downs, not at the default PG offset), > 0 when late."""
-    import fit_walk  # noqa: PLC0415
     import jax.numpy as jnp  # noqa: PLC0415
 
+    import fit_walk  # noqa: PLC0415
     import sbbw_jax  # noqa: PLC0415
     from sbbw_jax import costs  # noqa: PLC0415
 
@@ -132,8 +130,9 @@ def test_knee_stop_torque_is_graded_on_the_stop_and_ignores_the_fall():
     """`--cost humanlike_unlock`'s term: the knees' mean |stop torque| before the fall over
     `KNEE_STOP_SCALE_NM`, proportional to how hard they press where the time on the stop is
     not (a knee at 40 N m and one at 20 N m, both on the stop half the time)."""
-    import fit_walk  # noqa: PLC0415
     import jax.numpy as jnp  # noqa: PLC0415
+
+    import fit_walk  # noqa: PLC0415
 
     def traj(press_nm, fall_at=None):
         limit = np.zeros((100, 2, 3))

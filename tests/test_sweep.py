@@ -17,12 +17,11 @@ import numpy as np
 import pytest
 
 import sbbw_jax as sj
+from helpers import sigkill_after_checkpoint
 from sbbw_jax import sweep
 from sbbw_jax.checkpoint import CheckpointManager
 from sbbw_jax.cli import push_drive
 from sbbw_jax.metrics import gait_metrics
-
-from helpers import sigkill_after_checkpoint
 
 # Same grid, length and window as tests/test_cli.py's sweep run, so one compile serves both.
 SECONDS, WINDOW = 0.6, 0.2

@@ -28,8 +28,8 @@ import jax.tree_util as jtu
 from jax.experimental.layout import Layout, with_layout_constraint
 
 import sbbw_jax
-from sbbw_jax.step import step
 from controller_share_probe import perturbed_starts, print_rates, time_alternately  # beside this
+from sbbw_jax.step import step
 
 
 def batch_minor(x, batch: int, max_numbers: int | None):

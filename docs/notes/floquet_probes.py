@@ -218,6 +218,7 @@ def tangent_growth(params, n_steps: int, section: int = 12, strides: int = 6, se
 def growth():
     """tangent_growth of the F1 variants (one vmapped batch) against F1's Arnoldi radii."""
     import json
+
     from sbbw_jax import sweep
     sens = sweep.sensitivity_axis()
     les = sweep.lesion_axis(["no_com_loop", "weak_trunk_loop", "weak_i2", "no_reflex"])

@@ -29,11 +29,10 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import optax  # noqa: E402
 
-import sbbw_jax  # noqa: E402
-from sbbw_jax import analysis, fit  # noqa: E402
-
 import fit_walk  # noqa: E402
+import sbbw_jax  # noqa: E402
 from assess_walk import walk_points  # noqa: E402
+from sbbw_jax import analysis, fit  # noqa: E402
 
 
 def problem_for(truncate, speed_weight, landing_weight=0.0):

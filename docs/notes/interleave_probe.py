@@ -17,8 +17,8 @@ import jax
 import jax.tree_util as jtu
 
 import sbbw_jax
-from sbbw_jax.step import step
 from controller_share_probe import perturbed_starts, print_rates, time_alternately  # beside this
+from sbbw_jax.step import step
 
 
 def interleaved_rollout(k: int, drive):

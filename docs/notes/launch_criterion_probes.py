@@ -34,8 +34,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "fitting"))
 sys.path.insert(0, str(ROOT / "experiments"))
 import cma_stage  # noqa: E402
-import p02_initiation as p02  # noqa: E402
 import fit_walk  # noqa: E402
+import p02_initiation as p02  # noqa: E402
 import search_initiation as si  # noqa: E402
 
 SPEED = (1.21, 0.06)  # P3's steady speed and band [m/s]

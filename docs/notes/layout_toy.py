@@ -22,7 +22,8 @@ def step(q, v):
     """q, v: (N, *batch). Chain-like: trig per joint, a mass matrix from cos(q_i - q_j),
     forward elimination (unrolled Gauss), a few nonlinear forces."""
     s, c = jnp.sin(q), jnp.cos(q)
-    M = [[(1.0 + (i == j)) * jnp.cos(q[i] - q[j]) + 0.1 * (i == j) for j in range(N)] for i in range(N)]
+    M = [[(1.0 + (i == j)) * jnp.cos(q[i] - q[j]) + 0.1 * (i == j) for j in range(N)]
+         for i in range(N)]
     f = [-s[i] * 9.81 - 0.5 * v[i] + sum(W[i, k] * c[k] * v[k] for k in range(N)) for i in range(N)]
     # Gaussian elimination without pivoting (M is diagonally dominant), unrolled
     for k in range(N):
@@ -48,12 +49,17 @@ v0 = jnp.zeros((B, N), jnp.float32)
 leading = jax.jit(jax.vmap(lambda q, v: rollout(q, v, STEPS)))
 minor = jax.jit(lambda q, v: rollout(q, v, STEPS))
 single = jax.jit(lambda q, v: rollout(q, v, STEPS))
-out_l = leading(q0, v0); out_m = minor(q0.T, v0.T); single(q0[0], v0[0])
+out_l = leading(q0, v0)
+out_m = minor(q0.T, v0.T)
+single(q0[0], v0[0])
 print("max |leading - minor|", float(jnp.max(jnp.abs(out_l[0] - out_m[0].T))))
-for name, fn, args in (("single", single, (q0[0], v0[0])), ("batch-leading (vmap)", leading, (q0, v0)),
+for name, fn, args in (("single", single, (q0[0], v0[0])),
+                       ("batch-leading (vmap)", leading, (q0, v0)),
                        ("batch-minor", minor, (q0.T, v0.T))):
     ts = []
     for _ in range(3):
-        t = time.perf_counter(); jax.block_until_ready(fn(*args)); ts.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        ts.append(time.perf_counter() - t)
     envs = 1 if name == "single" else B
     print(f"{name:22s} {envs * STEPS / min(ts):12,.0f} env-steps/s")

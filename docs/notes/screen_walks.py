@@ -16,9 +16,8 @@ import jax
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "fitting"))
 import assess_walk  # noqa: E402
-import search_walk  # noqa: E402
-
 import sbbw_jax  # noqa: E402
+import search_walk  # noqa: E402
 
 
 def loaded(path: str):

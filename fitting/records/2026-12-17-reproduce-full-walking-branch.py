@@ -2,10 +2,18 @@
 run beside the main process's start-up searches, which it does not depend on. Written against
 reproduce_walk.py at commit 636c887, whose REFINEMENTS were tuples (name, horizon, gens, sigma,
 seed, lesion weight, pitch weight)."""
-import json, pathlib, sys, time
+import json
+import pathlib
+import sys
+import time
+
 sys.path.insert(0, "fitting")
 import numpy as np
-import fit_walk, reproduce_walk as rw, search_walk
+
+import fit_walk
+import reproduce_walk as rw
+import search_walk
+
 out = pathlib.Path("fitting/out/reproduce-full/refinements")
 knobs = rw.times_knob(search_walk.load_knobs("fitting/out/reproduce-full/stage6-humanlike.npy"),
                       *rw.COM_GAIN_STEP)
