@@ -38,8 +38,8 @@ Usage: python fitting/reproduce_sets.py --out fitting/out/reproduce-sets [--scal
   [--start KNOBS.npy] [--until NAME]
   (`--scale` multiplies every search's generations, 0.01 is a smoke run: 40 min; `--start` the
   radius-r6 knobs to start from, default its record, e.g. `reproduce_walk.py`'s
-  OUT/radius-r6.npy; `--until walk` stops after `walk`'s export.) About 5-6 h: the records' own
-  search times add up to 4.5 h, without f1-f3, land2 and the standing searches (no histories).
+  OUT/radius-r6.npy; `--until walk` stops after `walk`'s export.) About 6 h on one core: the
+  run of sessions 35-38 took 21986 s of steps (`fitting/records/2026-12-25-reproduce-sets-*`).
 """
 
 import argparse
