@@ -8,7 +8,7 @@ terms named in a weights dict. `TERMS` maps each name to its function.
 
 Windows. "Late window": the samples from `targets.late_start` (a fraction of the horizon) to the
 end, for the steady-gait terms (speed, stance, double support, symmetry, regularity, EMG, joint
-angles, GRF dip). The safety terms (staying up, lean, torque, flight, stops) use every sample.
+angles, GRF dip, cost of transport). The safety terms (staying up, lean, torque, flight, stops) use every sample.
 After a fall the model freezes, so the frozen (fallen) outputs keep counting: falling early costs
 more in every term that measures the fall.
 
@@ -428,6 +428,18 @@ def flight_cost(trajectory, params: ModelParams, targets: Targets):
     return jnp.mean(off[:, 0] * off[:, 1])
 
 
+def transport_cost(trajectory, params: ModelParams, targets: Targets):
+    """Mechanical cost of transport over the late window [1] (paper Eq. 25, Collins and Ruina
+    2005; `gait_metrics`' `c_mt`): the muscles' positive joint work, the integral of the sum over
+    legs and joints of [tau * joint rate]_+, over body weight x the COM's forward travel (floored
+    at 1 cm, so a body that does not move costs its work per centimetre)."""
+    rates = trajectory.qd[:, 3:].reshape(-1, 2, 3)
+    power = jnp.maximum(trajectory.muscle_torque * rates, 0.0)
+    work = jnp.sum(_late(targets, power)) * params.config.dt
+    com_x = _late(targets, trajectory.com[:, 0])
+    return work / (_body_weight(params) * jnp.maximum(com_x[-1] - com_x[0], 0.01))
+
+
 def stop_cost(trajectory, params: ModelParams, targets: Targets):
     """Contact with the range-of-motion stops and the knee lock [N m]: mean over samples, legs
     and joints of |limit_torque|."""
@@ -450,6 +462,7 @@ TERMS = {
     "lean": lean_cost,
     "flight": flight_cost,
     "stops": stop_cost,
+    "transport": transport_cost,
 }
 
 

@@ -241,6 +241,21 @@ def test_torque_and_stops(params, targets):
     assert float(costs.stop_cost(traj, params, targets)) == pytest.approx(2.0)
 
 
+def test_transport_counts_positive_joint_work_over_the_late_window(params, targets, weight):
+    """C_mt = the late window's positive joint work / (weight x its COM travel): a right hip
+    doing 100 W counts, a knee absorbing 50 W does not, nor does the early window's work."""
+    n = 400
+    qd, torque, com = np.zeros((n, 9)), np.zeros((n, 2, 3)), np.zeros((n, 2))
+    qd[:, 5], torque[:, 0, 2] = 1.0, 100.0  # right hip: +100 W
+    qd[:, 4], torque[:, 0, 1] = 1.0, -50.0  # right knee: -50 W
+    torque[: n // 2, 1, 0], qd[: n // 2, 6] = 500.0, 1.0  # left ankle, early window only
+    com[:, 0] = np.arange(n) * DT  # 1 m/s
+    traj = make_trajectory(n, qd=qd, muscle_torque=torque, com=com)
+    late = n - n // 2
+    expected = 100.0 * late * DT / (weight * (late - 1) * DT)
+    assert float(costs.transport_cost(traj, params, targets)) == pytest.approx(expected, rel=1e-9)
+
+
 def test_total_cost_weights_and_unknown_term(params, targets):
     v = np.zeros((400, 2))
     v[:, 0] = 1.0
