@@ -8,9 +8,9 @@ terms named in a weights dict. `TERMS` maps each name to its function.
 
 Windows. "Late window": the samples from `targets.late_start` (a fraction of the horizon) to the
 end, for the steady-gait terms (speed, stance, double support, symmetry, regularity, EMG, joint
-angles, GRF dip, cost of transport). The safety terms (staying up, lean, torque, flight, stops) use every sample.
-After a fall the model freezes, so the frozen (fallen) outputs keep counting: falling early costs
-more in every term that measures the fall.
+angles, GRF dip, cost of transport). The safety terms (staying up, lean, torque, flight,
+stops) use every sample. After a fall the model freezes, so the frozen (fallen) outputs keep
+counting: falling early costs more in every term that measures the fall.
 
 Gait-cycle clock. The pattern generator's phase of leg `l` at time `t` is
 `phase0[l] + f_PG t` [cycles] (`pattern_phase`). Its LOA pulse starts at phase 0.10, about heel
