@@ -433,9 +433,9 @@ def transport_cost(trajectory, params: ModelParams, targets: Targets):
     2005; `gait_metrics`' `c_mt`): the muscles' positive joint work, the integral of the sum over
     legs and joints of [tau * joint rate]_+, over body weight x the COM's forward travel (floored
     at 1 cm, so a body that does not move costs its work per centimetre)."""
-    rates = trajectory.qd[:, 3:].reshape(-1, 2, 3)
-    power = jnp.maximum(trajectory.muscle_torque * rates, 0.0)
-    work = jnp.sum(_late(targets, power)) * params.config.dt
+    rates = _late(targets, trajectory.qd[:, 3:]).reshape(-1, 2, 3)
+    power = jnp.maximum(_late(targets, trajectory.muscle_torque) * rates, 0.0)
+    work = jnp.sum(power) * params.config.dt
     com_x = _late(targets, trajectory.com[:, 0])
     return work / (_body_weight(params) * jnp.maximum(com_x[-1] - com_x[0], 0.01))
 
