@@ -49,3 +49,15 @@ def test_f1_calls_an_orbit_stable_only_if_it_is_inside_the_circle_at_every_secti
     assert orbit_verdict([inside, inside]) == "computed: stable limit cycle"
     assert orbit_verdict([inside, outside]).startswith("computed: unstable")
     assert orbit_verdict([inside, wandering]).startswith("computed: orbit not periodic")
+
+
+def test_p9_slope_fits_the_walking_members_only():
+    """d speed / d x_com_ref over the members that walk (NaN: fell); under 3 of them, none."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    from p09_speed import _slope
+
+    x = np.array([0.25, 0.3, 0.35, 0.4, 0.45])
+    speed = 0.8 + 1.5 * (x - 0.25)
+    assert _slope(x, speed) == pytest.approx(1.5)
+    assert _slope(x, np.where(x > 0.3, speed, np.nan)) == pytest.approx(1.5)
+    assert _slope(x, np.where(x > 0.35, speed, np.nan)) is None
