@@ -63,7 +63,7 @@ def stick_figure(trajectory, params: ModelParams, path, every_s: float = 0.05) -
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"every {every_s * 1e3:g} ms, t = 0 to {tr['t'][n - 1]:.2f} s")
+    ax.set_title(f"every {every_s * 1e3:g} ms, t = {tr['t'][0]:.2f} to {tr['t'][n - 1]:.2f} s")
     ax.legend(loc="upper right", fontsize="small")
     fig.savefig(path, dpi=100, bbox_inches="tight")
 

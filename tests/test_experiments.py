@@ -61,3 +61,26 @@ def test_p9_slope_fits_the_walking_members_only():
     assert _slope(x, speed) == pytest.approx(1.5)
     assert _slope(x, np.where(x > 0.3, speed, np.nan)) == pytest.approx(1.5)
     assert _slope(x, np.where(x > 0.35, speed, np.nan)) is None
+
+
+def test_p15_schedule_walks_before_the_onset_and_holds_after_it():
+    """Before the onset only the slow-down acts; once every ramp is over the pattern generator
+    is off and the long loop holds the COM estimate of the onset, offset by dx."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    import jax.numpy as jnp
+
+    from p15_stopping import SLOW, knobs, schedule
+    from sbbw_jax import load_params
+
+    p = load_params("walk")
+    kn = knobs(jnp.zeros(12))  # decel 2.75 s, level 0.5, onset 3.75 s, ramps <= 0.55 s
+    before = schedule(p, kn, 0.0, held_com=0.1)
+    assert float(before.pattern.frequency) == pytest.approx(float(p.pattern.frequency))
+    assert np.allclose(before.cerebellum.reference, p.cerebellum.reference)
+    slowed = schedule(p, kn, float(kn["decel"]), held_com=0.1)
+    assert float(slowed.pattern.intensity) == pytest.approx(
+        float(p.pattern.intensity) + 0.5 * (SLOW[1] - float(p.pattern.intensity)), rel=1e-5)
+    held = schedule(p, kn, float(kn["onset"]) + 1.1, held_com=0.1)
+    assert float(held.pattern.intensity) == 0.0 and float(held.pattern.frequency) == 0.0
+    assert np.allclose(held.cerebellum.reference, [0.1 + float(kn["dx"]), float(kn["dpitch"])])
+    assert np.allclose(held.motor.tonic, float(kn["tonic_scale"]) * p.standing.tonic)
