@@ -52,8 +52,8 @@ def main(argv=None):
     _plot_xref(run.figure_path("speed_vs_xcomref.png"), x_values, x_own, speed_x, fell_x,
                nominal)
     at = {x: i for i, x in enumerate(x_values)}
-    sp, fell = speed_x[0, [at[x] for x in xref]], fell_x[0, [at[x] for x in xref]]
-    ft = fall_t[0, [at[x] for x in xref]]
+    paper_cols = [at[x] for x in xref]  # the paper's values at the slow setting
+    sp, fell, ft = speed_x[0, paper_cols], fell_x[0, paper_cols], fall_t[0, paper_cols]
     near = [at[round(x_own + d, 4)] for d in around]
     slopes = [_slope(np.asarray(x_values)[near], speed_x[k, near]) for k in range(2)]
     walked = ~grid.summary["fell"]

@@ -93,8 +93,7 @@ def schedule(params, kn: dict, t, held_com):
 def com_speed(params, state):
     """Forward speed of the whole-body COM [m/s]."""
     kin = body_.kinematics(params.body, state.plant.q, state.plant.qd)
-    weights = body_.segment_masses(params.body) / body_.total_mass(params.body)
-    return (weights @ kin.velocity[:7])[0]
+    return body_.center_of_mass_motion(params.body, kin)[1][0]
 
 
 def stop_rollout(params, state, kn: dict, n_segments: int, outputs: bool = False):
@@ -125,7 +124,6 @@ def stop_rollout(params, state, kn: dict, n_segments: int, outputs: bool = False
 def population_cost(params, state, zs, n_segments: int):
     """The cost of each search point (rows of `zs`) and whether it fell."""
     last = int(round(LAST_S / SEGMENT_S))
-
     horizon = n_segments * SEGMENT_S
 
     def cost(z):
@@ -137,8 +135,8 @@ def population_cost(params, state, zs, n_segments: int):
         # A fall is ranked by the time stood after the onset (not by the time walked before
         # it, which would reward stopping later), then by how long before the onset it fell.
         up = end.fall_time - state.t
-        fallen = 10 + horizon - jnp.clip(up - kn["onset"], 0.0, horizon) \
-            + jnp.maximum(kn["onset"] - up, 0.0)
+        fallen = (10 + horizon - jnp.clip(up - kn["onset"], 0.0, horizon)
+                  + jnp.maximum(kn["onset"] - up, 0.0))
         return jnp.where(fell, fallen, still), fell
     return jax.vmap(cost)(zs)
 
@@ -230,8 +228,8 @@ def main(argv=None):
     best_cost, z, history = search(p, state, n_segments, gens, population, args.seed,
                                    args.target, start, sigma=0.7)
     kn = knobs(jnp.asarray(z))
-    _, speed, outs = stop_rollout(p, state, kn, int(round((horizon + hold) / SEGMENT_S)),
-                                  outputs=True)
+    _, _, outs = stop_rollout(p, state, kn, int(round((horizon + hold) / SEGMENT_S)),
+                              outputs=True)
     tr = {k: np.asarray(getattr(outs, k)) for k in ("t", "q", "qd", "com", "com_velocity",
                                                     "status", "ground_force",
                                                     "contact_position")}

@@ -188,6 +188,13 @@ def center_of_mass(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "2"]:
     return m @ skeleton(body, q).segment_com / jnp.sum(m)
 
 
+def center_of_mass_motion(body: BodyParams, kin: Kinematics):
+    """Whole-body COM position [m] and velocity [m/s], each (2,), from `kinematics`."""
+    weights = segment_masses(body) / total_mass(body)
+    return (nx.einsum("s,sk->k", weights, kin.position[:7]),
+            nx.einsum("s,sk->k", weights, kin.velocity[:7]))
+
+
 def point_jacobian(body: BodyParams, q: Float[Array, "9"]) -> Float[Array, "11 2 9"]:
     """d points / d q (by forward-mode autodiff: for set-up, not for the step)."""
     return jax.jacfwd(lambda x: points(body, x))(q)

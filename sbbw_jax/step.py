@@ -200,11 +200,9 @@ def step(params: ModelParams, state: ModelState, drive: Drive | None = None):
             fall_time=jnp.where(fell, state.t + cfg.dt, state.fall_time),
         )
 
-    weights = body_.segment_masses(params.body) / body_.total_mass(params.body)
+    com, com_velocity = body_.center_of_mass_motion(params.body, kin)
     out = StepOutput(
-        t=state.t, q=q, qd=qd,
-        com=nx.einsum("s,sk->k", weights, kin.position[:7]),
-        com_velocity=nx.einsum("s,sk->k", weights, kin.velocity[:7]),
+        t=state.t, q=q, qd=qd, com=com, com_velocity=com_velocity,
         contact_position=kin.position[7:], ground_force=forces.ground, tactile=tactile,
         pulses=u_pg, cerebellar_command=u_cb, command=u_alpha, activation=plant.activation[1],
         tension=forces.tension, muscle_torque=forces.muscle_torque,
