@@ -84,3 +84,39 @@ def test_p15_schedule_walks_before_the_onset_and_holds_after_it():
     assert float(held.pattern.intensity) == 0.0 and float(held.pattern.frequency) == 0.0
     assert np.allclose(held.cerebellum.reference, [0.1 + float(kn["dx"]), float(kn["dpitch"])])
     assert np.allclose(held.motor.tonic, float(kn["tonic_scale"]) * p.standing.tonic)
+
+
+def test_p13_measures_each_landings_step_and_swing_knee():
+    """A synthetic 1 s gait cycle (stance 60 %, legs half a cycle apart, heels 0.3 m apart at
+    each landing): every landing but the start's is found, with its step and the swing's knee
+    peak, and the lesion's last swing (knee 80 deg against 60) reads as the paper's no_reflex."""
+    sys.path.insert(0, str(ROOT / "experiments"))
+    from p13_lesions import gait_reference, mechanism, mechanism_as_in_paper, steps_and_swings
+    from sbbw_jax import load_params
+
+    p = load_params("walk")
+    t = np.arange(0.0, 4.0, float(p.config.dt))
+    phase = np.stack([t % 1.0, (t + 0.5) % 1.0], axis=1)  # right, left
+    contact = phase < 0.6
+    # each foot rests where it landed and moves 0.6 m a cycle during its swing
+    cycles = np.stack([t, t + 0.5], axis=1) - phase - [0.0, 0.5]
+    heel_x = 0.6 * (cycles + np.where(contact, 0.0, (phase - 0.6) / 0.4))
+    peak = np.where(t[:, None] > 3.1, 80.0, 60.0)
+    knee = np.where(contact, 0.0, peak * np.sin(np.pi * (phase - 0.6) / 0.4))
+    q = np.zeros((len(t), 9))
+    q[:, [4, 7]] = np.deg2rad(knee)
+    position = np.zeros((len(t), 4, 2))
+    position[:, [0, 2], 0] = heel_x
+    tr = {"t": t, "status": np.zeros(len(t), int), "tactile": contact.astype(float),
+          "contact_position": position, "q": q}
+    rows = steps_and_swings(tr, p)
+    assert np.allclose(rows[:, 0], [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5], atol=2e-3)
+    assert np.allclose(rows[:, 1], 0.3, atol=2e-3)
+    assert np.allclose(rows[1:, 2], [60, 60, 60, 60, 60, 80], atol=0.1)
+    reference = gait_reference(tr, p)
+    assert reference == pytest.approx({"step_m": 0.3, "swing_knee_deg": 60.0}, abs=2e-3)
+    m = mechanism(tr, p, reference)
+    assert m["swing_knee_ratio"] == pytest.approx(80 / 60, abs=1e-3)
+    assert m["step_ratio"] == pytest.approx(1.0, abs=1e-2)
+    assert mechanism_as_in_paper({"lesion": "no_reflex", "mechanism": m})
+    assert not mechanism_as_in_paper({"lesion": "no_com_loop", "mechanism": m})
