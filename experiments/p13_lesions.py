@@ -38,16 +38,14 @@ def main(argv=None):
     fig = report.new_figure(figsize=(8, 4))
     ax = fig.add_subplot()
     for name, tr in zip(axis.labels, trs, strict=True):
-        n = analysis.valid_length(tr)
+        n, fall = analysis.valid_length(tr), fall_time(tr)
         mode = analysis.failure_mode(tr, p)
-        rows.append({"lesion": name, "fell": n < len(tr["t"]),
-                     "fall_time_s": float(tr["t"][n]) if n < len(tr["t"]) else None,
+        rows.append({"lesion": name, "fell": fall is not None, "fall_time_s": fall,
                      "distance_m": float(tr["com"][n - 1, 0] - tr["com"][0, 0]),
                      "failure_mode": mode, "paper": PAPER.get(name, "walks")})
         ax.plot(tr["t"][:n], tr["com"][:n, 0], label=f"{name}: {mode}")
         if name != "none":
-            sub = {k: v for k, v in tr.items()}
-            plotting.stick_figure(sub, p, run.figure_path(f"stick_{name}.png"), every_s=0.1)
+            plotting.stick_figure(tr, p, run.figure_path(f"stick_{name}.png"), every_s=0.1)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("COM x [m] (until the fall)")
     ax.legend(fontsize="x-small")
@@ -100,11 +98,22 @@ LAST_STEPS = 3  # landings before the fall that `mechanism` measures
 MARGIN = 0.1  # a step or a swing knee differs from the nominal's beyond this fraction
 
 
+def fall_time(tr: dict) -> float | None:
+    """The time [s] of a rollout's fall, None if it did not fall."""
+    n = analysis.valid_length(tr)
+    return float(tr["t"][n]) if n < len(tr["t"]) else None
+
+
+def is_forward_trip(mode: str) -> bool:
+    """An `analysis.failure_mode` that is the paper's forward trip: a forward fall with the COM
+    ahead of both feet or a swing-foot toe strike."""
+    return mode.startswith("forward") and ("trip" in mode or "toe scuff" in mode)
+
+
 def trips_as_in_paper(row: dict) -> bool:
     """A lesion's fall is the paper's forward trip (`no_reflex`'s by a toe scuff)."""
     mode = row["failure_mode"]
-    trip = "trip" in mode or "toe scuff" in mode
-    return (row["fell"] and mode.startswith("forward") and trip
+    return (row["fell"] and is_forward_trip(mode)
             and ("toe scuff" in mode or "toe scuff" not in row["paper"]))
 
 
@@ -248,9 +257,8 @@ def severity_scan(p, seconds: float, scales) -> dict:
     out = {"scales": list(scales), "seconds": seconds}
     for k, name in enumerate(PAPER):
         chunk = trs[k * len(scales):(k + 1) * len(scales)]
-        out[name] = [{"fall_time_s": (float(tr["t"][analysis.valid_length(tr)])
-                                      if analysis.valid_length(tr) < len(tr["t"]) else None),
-                      "failure_mode": analysis.failure_mode(tr, p)} for tr in chunk]
+        out[name] = [{"fall_time_s": fall_time(tr), "failure_mode": analysis.failure_mode(tr, p)}
+                     for tr in chunk]
     return out
 
 
@@ -259,7 +267,7 @@ def _severity_code(entry: dict) -> str:
     if entry["fall_time_s"] is None:
         return "walks"
     mode = entry["failure_mode"]
-    trip = "+trip" if trips_as_in_paper({"fell": True, "failure_mode": mode, "paper": ""}) else ""
+    trip = "+trip" if is_forward_trip(mode) else ""
     return f"{'F' if mode.startswith('forward') else 'B'}{trip} {entry['fall_time_s']:.1f} s"
 
 
