@@ -3,13 +3,17 @@
 For each push direction and onset phase (0/25/50/75 % of the 4th pattern-generator cycle), the
 largest force survived is found by batched bisection (`analysis.bisect_batched`): every round
 is one `sweep.run_sweep` call over all directions x phases together (one vmapped batch). A
-member survives when it has not fallen by the end of the rollout (the push plus >= 3 cycles).
-Then the COM trajectory after the largest survived forward and backward pushes is compared
+member survives when it has not fallen by the end of the rollout and walks again: its speed over
+the last `WINDOW_S` is within `RECOVERY` of the unpushed walk's. The rollout runs 15 s, about 16
+cycles after the push: a push that the walk survives for 7 s can still end in a fall, the body
+slowing over several strides after the push's speed-up (session 41: `walk_fow` falls at 7.3 s
+and 9.9 s after 60 N and 55 N forward at 0 %, docs/notes/2026-12-12-calibration.md). Then the
+COM trajectory after the largest push survived forward at 0 % and backward at 50 % is compared
 with the unpushed walk (Fig. 16a, d). Verdict: reproduced when the gait survives at least the
 forces the paper's model took where it took them (70 N forward at 0 %, 75 N backward at 50 %);
 larger forces survived are reported as they are (the paper's are its model's limits).
 
-Usage: python experiments/p10_push.py [--seconds 7] [--rounds 7] [--params FILE] [--quick]
+Usage: python experiments/p10_push.py [--seconds 15] [--rounds 7] [--params FILE] [--quick]
 """
 
 import numpy as np
@@ -20,6 +24,8 @@ PHASES = (0.0, 0.25, 0.5, 0.75)
 MAX_N = 300.0
 PAPER = {"forward": 70.0, "backward": 75.0}
 PAPER_AT = (("forward", 0.0), ("backward", 0.5))  # where the paper's model took those forces
+WINDOW_S = 2.0  # s: the speed window at the end of the rollout
+RECOVERY = 0.15  # a survivor's final speed is within this fraction of the unpushed walk's
 
 
 def _extra(parser):
@@ -27,12 +33,16 @@ def _extra(parser):
 
 
 def main(argv=None):
-    run = report.experiment_args(__doc__, "P10", seconds=7.0, quick_seconds=1.0, argv=argv,
+    run = report.experiment_args(__doc__, "P10", seconds=15.0, quick_seconds=1.0, argv=argv,
                                  extra=_extra)
     rounds = run.args.rounds if run.args.rounds is not None else (1 if run.quick else 7)
     phases = PHASES[:2] if run.quick else PHASES
     members = [(sign, ph) for sign in (1.0, -1.0) for ph in phases]
     calls = []
+    window = min(WINDOW_S, run.seconds / 2)
+    unpushed = sweep.run_sweep(run.params, [sweep.param_axis("push_newtons", [0.0])],
+                               run.seconds, window_s=window, progress=False)
+    walking_speed = float(unpushed.summary["speed_mps"][0])  # NaN if the unpushed walk fell
 
     def survives(values):
         k = values.shape[1]
@@ -40,21 +50,28 @@ def main(argv=None):
                          for v in vs])
         axis = sweep.Axis("push", tuple(f"{a:g}@{b:g}" for a, b in rows),
                           ("push_newtons", "push_phase"), rows)
-        res = sweep.run_sweep(run.params, [axis], run.seconds, progress=False)
+        res = sweep.run_sweep(run.params, [axis], run.seconds, window_s=window, progress=False)
         calls.append(len(rows))
-        return (~res.summary["fell"]).reshape(len(members), k)
+        recovered = np.abs(res.summary["speed_mps"] - walking_speed) <= RECOVERY * walking_speed
+        return (~res.summary["fell"] & recovered).reshape(len(members), k)
 
     found = analysis.bisect_batched(survives, np.zeros(len(members)),
                                     np.full(len(members), MAX_N), rounds)
     table = [{"direction": "forward" if sign > 0 else "backward", "phase": ph,
               "max_force_n": found["best"][i], "first_fail_n": found["first_fail"][i],
               "status": found["status"][i]} for i, (sign, ph) in enumerate(members)]
-    # recovery: COM trajectories with the largest survived push (or the paper's) vs none
+    # recovery: COM trajectories with the largest push survived where the paper's model took
+    # its (or the paper's force where none survived) vs none
     best = {d: max((r["max_force_n"] for r in table if r["direction"] == d
                     and r["max_force_n"] is not None and np.isfinite(r["max_force_n"])),
                    default=None) for d in ("forward", "backward")}
-    shown = [(0.0, 0.0), (best["forward"] or PAPER["forward"], 0.0),
-             (-(best["backward"] or PAPER["backward"]), 0.5)]
+    at = {(r["direction"], r["phase"]): r["max_force_n"] for r in table}
+    def survived_at(d, ph):
+        v = at.get((d, ph))
+        return v if v is not None and np.isfinite(v) and v > 0 else PAPER[d]
+
+    shown = [(0.0, 0.0)] + [(sign * survived_at(d, ph), ph)
+                            for (d, ph), sign in zip(PAPER_AT, (1.0, -1.0), strict=True)]
     rows = np.array(shown)
     axis = sweep.Axis("push", tuple(f"{a:g}" for a, _ in shown), ("push_newtons", "push_phase"),
                       rows)
@@ -98,7 +115,6 @@ def main(argv=None):
                    + f", before the pushes (from {start:.2f} s)")
         ours = verdict.split(": ", 1)[1]
     else:
-        at = {(r["direction"], r["phase"]): r["max_force_n"] for r in table}
         ok = all(at.get(key) is not None and at[key] >= PAPER[key[0]] for key in PAPER_AT)
         verdict = "reproduced" if ok else "differs"
         ours = ", ".join(f"{d} up to {analysis.fmt(best[d], '.0f')} N" for d in PAPER)
@@ -109,7 +125,9 @@ def main(argv=None):
         "paper": "up to 70 N forward, 75 N backward", "ours": ours, "verdict": verdict,
         "criterion": f"survives at least the paper's forces where it took them (forward "
                      f"{PAPER['forward']:g} N at 0 %, backward {PAPER['backward']:g} N at 50 % "
-                     f"of the cycle); survive = no fall in {run.seconds:g} s; bracket "
+                     f"of the cycle); survive = no fall in {run.seconds:g} s and the speed "
+                     f"over the last {window:g} s within {100 * RECOVERY:g} % of the unpushed "
+                     f"walk's ({analysis.fmt(walking_speed, '.2f')} m/s); bracket "
                      f"0-{MAX_N:g} N, {rounds} rounds",
         "table": table, "bisection_calls": found["calls"], "members_per_call": calls,
         "notes": [f"Batched bisection: {found['calls']} run_sweep calls, each one vmapped batch "

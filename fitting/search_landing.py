@@ -70,6 +70,7 @@ import numpy as np
 import sbbw_jax
 from sbbw_jax import analysis, body, fit, metrics, sweep
 from sbbw_jax.constants import ANKLE, BFL, BFS, GC, IP, KNEE, MUSCLES, REG, RET, SO, TA, THR
+from sbbw_jax.simulate import n_steps_for
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "fitting"))
@@ -145,10 +146,18 @@ TRUNK_KNOBS = [
     ("trunk_kp", lambda p: p.extensions.trunk_gain, None, 0.0, 0.03),
     ("trunk_kd", lambda p: p.extensions.trunk_rate_gain, None, 0.0, 0.006),
 ]
+# "heel_loops" adds the long loops' gains and the COM reference (session 41: P10's forward push
+# at toe-off is survived only with gk_trunk x1.4, at a lower speed, session 40).
+LOOP_KNOBS = [
+    ("gk_COM", lambda p: p.cerebellum.gk, 0, 1.5, 4.5),
+    ("gk_trunk", lambda p: p.cerebellum.gk, 1, 4.0, 10.0),
+    ("x_com_ref", lambda p: p.cerebellum.reference, 0, 0.25, 0.45),
+]
 _HEEL = KNOBS + BRAKING_KNOBS + HEEL_KNOBS
+_TRUNK = _HEEL + IP_KNOBS + BFS_KNOBS + TRUNK_KNOBS
 KNOB_SETS = {"printed": KNOBS, "fow": KNOBS + FOW_KNOBS, "braking": KNOBS + BRAKING_KNOBS,
              "heel": _HEEL, "heel_ip": _HEEL + IP_KNOBS, "heel_bfs": _HEEL + IP_KNOBS + BFS_KNOBS,
-             "heel_trunk": _HEEL + IP_KNOBS + BFS_KNOBS + TRUNK_KNOBS}
+             "heel_trunk": _TRUNK, "heel_loops": _TRUNK + LOOP_KNOBS}
 LOCK_WEIGHT = 0.2
 
 
@@ -165,7 +174,7 @@ class Probe:
                  trunk_weight: float = 5.0, radius_weight: float = 0.0,
                  slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0,
                  slow_radius_weight: float = 0.0, speed_weight: float = 10.0,
-                 speed_tolerance: float = 0.04):
+                 speed_tolerance: float = 0.04, push_weight: float = 0.0):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -178,6 +187,7 @@ class Probe:
         self.trunk_limit, self.trunk_weight = trunk_limit, trunk_weight
         self.radius_weight, self.slow_radius_weight = radius_weight, slow_radius_weight
         self.speed_weight, self.speed_tolerance = speed_weight, speed_tolerance
+        self.push_weight = push_weight
         if not 0 < slow_seconds <= seconds:
             raise ValueError(f"slow_seconds: {slow_seconds} s, allowed (0, seconds = {seconds}]")
         self.slow_seconds = slow_seconds
@@ -320,6 +330,23 @@ def lesioned_copies(params) -> list:
     return [jax.tree.map(lambda x: x[i], batch) for i in range(len(POINT9_LESIONS))]
 
 
+# P10 (Fig. 16): the paper's model survives 70 N forward at 0 % and 75 N backward at 50 % of
+# the cycle; `--push-weight` asks each point to survive these, a margin above the paper's.
+PUSH_TESTS = ((72.0, 0.0), (-80.0, 0.5))  # (N, forward +; onset phase, cycle fraction)
+
+
+def push_forces(params, seconds: float, newtons: float, phase: float):
+    """The push force [N] at each step of a `seconds` rollout (`sweep.push_schedule`)."""
+    n = n_steps_for(params, seconds)
+    return sweep.push_schedule(params, n, jnp.asarray(newtons, params.pattern.frequency.dtype),
+                               phase)
+
+
+def push_down_fraction(status: np.ndarray, onset_step: int) -> float:
+    """The fraction of the steps from a push's onset on that a rollout (`status`, (n,)) is down."""
+    return float((status[onset_step:] != 0).mean())
+
+
 def lower_ankle_threshold(params, delta: float):
     """`params` with the ankle's stretch-reflex threshold (the onset of TA's presynaptic
     inhibition) lowered by `delta` [rad]."""
@@ -351,7 +378,9 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         faster = eqx.tree_at(lambda p: p.initial.planted_hip_speed, base,
                              base.initial.planted_hip_speed * (1.0 + robust))
         starts.append(sbbw_jax.initial_state(faster, "walking"))
-    batched = jax.jit(jax.vmap(lambda p, s: sbbw_jax.simulate(p, s, probe.seconds)))
+    batched = jax.jit(jax.vmap(lambda p, s, f: sbbw_jax.simulate(
+        p, s, probe.seconds, sbbw_jax.Drive(push_force=f))))
+    unpushed = push_forces(base, probe.seconds, 0.0, 0.0)
 
     def evaluate(us):
         members = [probe.at(base, u) for u in np.asarray(us)]
@@ -364,9 +393,15 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         lesioned = [(c[i], starts[0]) for i in range(len(POINT9_LESIONS)) for c in copies]
         stack = lambda *x: jnp.stack(x)  # noqa: E731
         slow = [search_walk.slow_params(p) for p in members] if probe.slow_weight else []
-        both = runs + lesioned + [(p, sbbw_jax.initial_state(p, "walking")) for p in slow]
+        slowed = [(p, sbbw_jax.initial_state(p, "walking")) for p in slow]
+        tests = PUSH_TESTS if probe.push_weight else ()
+        pushed = [(p, starts[0]) for _ in tests for p in members]
+        both = runs + lesioned + slowed + pushed
+        pushes = [unpushed] * (len(both) - len(pushed)) + [
+            push_forces(p, probe.seconds, f, ph) for f, ph in tests for p in members]
         out = metrics.trajectory_to_numpy(batched(jax.tree.map(stack, *[p for p, _ in both]),
-                                                  jax.tree.map(stack, *[s for _, s in both])))
+                                                  jax.tree.map(stack, *[s for _, s in both]),
+                                                  jnp.stack(pushes)))
         scored = [score(probe, {k: v[i] for k, v in out.items()}, p, stop_limit)
                   for i, (p, _) in enumerate(runs)]
         costs = np.array([c for c, _ in scored]).reshape(-1, len(members)).max(axis=0)
@@ -376,8 +411,14 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
                               probe.seconds)
             survived = np.clip((fall_s - LESION_FALL_S + 2.0) / 2.0, 0.0, 1.0)
             costs = costs + probe.lesion_weight * survived.reshape(len(POINT9_LESIONS), -1).sum(0)
+        if pushed:
+            onsets = [int(np.argmax(np.asarray(f) != 0)) for f in pushes[-len(pushed):]]
+            down = [push_down_fraction(status, at) for status, at
+                    in zip(out["status"][-len(pushed):], onsets, strict=True)]
+            costs = costs + probe.push_weight * np.reshape(down, (len(tests), -1)).sum(0)
         if probe.slow_weight:
-            window = out["status"][len(both) - len(slow):, :int(round(
+            at = len(runs) + len(lesioned)
+            window = out["status"][at:at + len(slow), :int(round(
                 probe.slow_seconds / base.config.dt))]
             costs = costs + probe.slow_weight * search_walk.slow_term((window == 0).mean(axis=1))
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
@@ -442,7 +483,7 @@ CHANGED_FIELDS = ("pattern.synergy", "pattern.phase", "pattern.width", "reflex.t
                   "reflex.weights", "motor.tonic", "extensions.swing_synergy",
                   "extensions.swing_phase", "extensions.swing_width", "contact.heel_pad",
                   "cerebellum.distribution", "extensions.trunk_gain",
-                  "extensions.trunk_rate_gain",
+                  "extensions.trunk_rate_gain", "cerebellum.gk", "cerebellum.reference",
                   *shipping.START_PATHS)  # the start-up of `--start-from`
 
 
@@ -512,6 +553,9 @@ def main(argv=None):
     parser.add_argument("--slow-radius-weight", type=float, default=0.0, metavar="W",
                         help="adds W x search_walk.slow_radius_term (the same of the slow "
                              "variant, sections 12 and 20)")
+    parser.add_argument("--push-weight", type=float, default=0.0, metavar="W",
+                        help="adds W x each PUSH_TESTS copy's fraction of the time from its "
+                             "push's onset on that it is down (P10)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
                         help="knobs of --knobs kept at the base's values (not searched)")
     parser.add_argument("--start-from", metavar="SET",
@@ -528,7 +572,8 @@ def main(argv=None):
                   trunk_limit=args.trunk_limit, trunk_weight=args.trunk_weight,
                   radius_weight=args.radius_weight, slow_seconds=args.slow_seconds,
                   grf_weight=args.grf_weight, slow_radius_weight=args.slow_radius_weight,
-                  speed_weight=args.speed_weight, speed_tolerance=args.speed_tolerance)
+                  speed_weight=args.speed_weight, speed_tolerance=args.speed_tolerance,
+                  push_weight=args.push_weight)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

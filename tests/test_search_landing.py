@@ -142,6 +142,42 @@ def test_trunk_knobs_write_the_trunk_pathways_two_gains_only():
     assert moved == ["trunk_gain", "trunk_rate_gain"]
 
 
+def test_loop_knobs_write_the_long_loops_gains_and_com_reference_only():
+    """`heel_loops` is `heel_trunk` plus gk_COM, gk_trunk and x_com_ref (the last three knobs):
+    at their lower bounds they read 1.5, 4.0 and 0.25 m, and every other cerebellar value keeps
+    the base's."""
+    hold = ("swing_phase", "swing_width")
+    probe = search_landing.Probe("heel_loops", hold=hold)
+    base = sbbw_jax.load_params("walk_fow")
+    u = probe.unit(base)
+    np.testing.assert_allclose(u[:-3], search_landing.Probe("heel_trunk", hold=hold).unit(base),
+                               rtol=1e-6)
+    u[-3:] = 0.0
+    p = probe.at(base, u)
+    np.testing.assert_allclose(np.asarray(p.cerebellum.gk), [1.5, 4.0], rtol=1e-6)
+    assert float(p.cerebellum.reference[0]) == pytest.approx(0.25, rel=1e-6)
+    moved = [f.name for f in dataclasses.fields(base.cerebellum)
+             if not np.allclose(getattr(p.cerebellum, f.name),
+                                getattr(base.cerebellum, f.name), rtol=1e-6, atol=0)]
+    assert moved == ["gk", "reference"]
+
+
+def test_the_push_term_counts_the_time_down_from_the_pushs_onset():
+    """`push_forces` is `sweep.push_schedule`'s 0.2 s push from (3 + phase) / f_PG; a rollout
+    down for the last quarter of the steps from the onset on scores 0.25."""
+    params = sbbw_jax.load_params("walk_fow")
+    force = np.asarray(search_landing.push_forces(params, 5.0, 72.0, 0.5))
+    on = np.flatnonzero(force)
+    f_pg = float(params.pattern.frequency)
+    assert on[0] * DT == pytest.approx(3.5 / f_pg, abs=DT)
+    assert len(on) * DT == pytest.approx(0.2, abs=DT) and np.all(force[on] == 72.0)
+    status = np.zeros(force.size, int)
+    after = force.size - on[0]
+    status[force.size - after // 4:] = 1
+    assert search_landing.push_down_fraction(status, int(on[0])) == \
+        pytest.approx(0.25, abs=1.0 / after)
+
+
 def test_the_slow_variants_window_must_lie_inside_the_horizon():
     """`slow_seconds` defaults to `search_walk.VARIANT_SECONDS` (10 s) and may cover the whole
     `seconds` horizon of the batch's rollouts, not more: past it there is nothing to score."""
