@@ -39,6 +39,10 @@ correlations (P7's r, `experiments/p07_emg.py`, of the rollout's analysed cycles
 with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-12-12-emg.md),
 `--knobs heel_bfs` also BFS's terminal-swing inhibition and COM weight (session 31), and
 `--knobs heel_trunk` also the trunk-pitch PD to the stance hip (session 33).
+`--push-weight W` adds W x, for each of `PUSH_TESTS` (P10: 72 N forward at 0 % and 80 N
+backward at 50 % of the 4th cycle, a margin past the paper's 70 / 75 N), a pushed copy's
+fraction of the time from the push's onset on that it is down (session 41); `--knobs
+heel_loops` also searches the long loops' gains gk_COM, gk_trunk and x_com_ref.
 `--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
 at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1);
 `--slow-radius-weight W` the same term of the slow variant (f_PG 0.8, eta_PG 0.9) at its
@@ -47,7 +51,8 @@ can still be an unstable orbit).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
-      [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk] [--seconds 12] \
+      [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk|heel_loops] \
+      [--seconds 12] [--push-weight W] \
       [--start KNOBS.npy] [--flat-weight W] [--robust EPS] [--robust-threshold RAD] \
       [--robust-heel D] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
       [--torque-weight W] [--slow-weight W] [--slow-seconds S] [--grf-limit BW] \
