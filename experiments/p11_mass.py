@@ -5,10 +5,12 @@ Emulation of the sudden increase: walk from the walking start to the start of th
 pattern-generator cycle (t_add = 3 / f_PG), then start second rollouts from that state with the
 trunk mass body.mass[0] increased by dm (and its moment of inertia scaled by the same factor,
 as the paper changes both); the neural parameters (incl. the COM-estimate gains) are unchanged.
-The largest dm survived for `--after` seconds is found by batched k-section
-(`analysis.bisect_batched`, `--points` candidates per round in one vmapped call).
+The largest dm survived for `--after` seconds (15 s, as P10's pushes: in 5 s `walk_fow` seemed
+to take +25.6 kg, in 15 s it takes +18.8 kg, the rest falling later; session 41) is found by
+batched k-section (`analysis.bisect_batched`, `--points` candidates per round in one vmapped
+call).
 
-Usage: python experiments/p11_mass.py [--after 5] [--rounds 2] [--params FILE] [--quick]
+Usage: python experiments/p11_mass.py [--after 15] [--rounds 2] [--params FILE] [--quick]
 """
 
 import equinox as eqx
@@ -76,7 +78,7 @@ def main(argv=None):
     run = report.experiment_args(__doc__, "P11", seconds=0.0, quick_seconds=0.0, argv=argv,
                                  extra=_extra)
     p = run.params
-    after = run.args.after or (0.5 if run.quick else 5.0)
+    after = run.args.after or (0.5 if run.quick else 15.0)
     rounds = run.args.rounds if run.args.rounds is not None else (1 if run.quick else 2)
     t_add = 3.0 / float(p.pattern.frequency)
     state = analysis.state_at(p, t_add)
