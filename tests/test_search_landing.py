@@ -121,45 +121,43 @@ def test_bfs_knobs_write_the_knee_inhibition_and_com_weight_of_bfs_only():
         search_landing.Probe("heel_bfs", emg_muscles=("GM", "BF"))
 
 
+def _with_appended_knobs_at(knobs: str, previous: str, u: float):
+    """(`walk_fow` with the knobs that `knobs` appends to `previous` at unit-cube value `u`,
+    `walk_fow`), after checking that the shared knobs read the same (the FOW pulse's timing held
+    as `walk_fow`'s searches hold it: its centre lies past its bounds)."""
+    hold = ("swing_phase", "swing_width")
+    probe, before = (search_landing.Probe(k, hold=hold) for k in (knobs, previous))
+    base = sbbw_jax.load_params("walk_fow")
+    point, shared = probe.unit(base), len(before.knobs)
+    np.testing.assert_allclose(point[:shared], before.unit(base), rtol=1e-6)
+    point[shared:] = u
+    return probe.at(base, point), base
+
+
+def _moved_fields(module, base) -> list[str]:
+    """The fields of a parameter module whose values differ from `base`'s (rtol 1e-6)."""
+    return [f.name for f in dataclasses.fields(base)
+            if not np.allclose(getattr(module, f.name), getattr(base, f.name), rtol=1e-6, atol=0)]
+
+
 def test_trunk_knobs_write_the_trunk_pathways_two_gains_only():
     """`heel_trunk` is `heel_bfs` plus the trunk-pitch PD's gains (kp, kd, the last two knobs):
     at their upper bounds they read 0.03 m/rad and 0.006 m s/rad, and every `heel_bfs` knob and
-    every other extension value keeps the base's (the FOW pulse's centre and width held, as
-    `walk_fow`'s searches hold them: its centre lies past their bounds)."""
-    hold = ("swing_phase", "swing_width")
-    probe = search_landing.Probe("heel_trunk", hold=hold)
-    base = sbbw_jax.load_params("walk_fow")
-    u = probe.unit(base)
-    np.testing.assert_allclose(u[:-2], search_landing.Probe("heel_bfs", hold=hold).unit(base),
-                               rtol=1e-6)
-    u[-2:] = 1.0
-    p = probe.at(base, u)
+    every other extension value keeps the base's."""
+    p, base = _with_appended_knobs_at("heel_trunk", "heel_bfs", 1.0)
     assert float(p.extensions.trunk_gain) == pytest.approx(0.03, rel=1e-6)
     assert float(p.extensions.trunk_rate_gain) == pytest.approx(0.006, rel=1e-6)
-    moved = [f.name for f in dataclasses.fields(base.extensions)
-             if not np.allclose(getattr(p.extensions, f.name),
-                                getattr(base.extensions, f.name), rtol=1e-6, atol=0)]
-    assert moved == ["trunk_gain", "trunk_rate_gain"]
+    assert _moved_fields(p.extensions, base.extensions) == ["trunk_gain", "trunk_rate_gain"]
 
 
 def test_loop_knobs_write_the_long_loops_gains_and_com_reference_only():
     """`heel_loops` is `heel_trunk` plus gk_COM, gk_trunk and x_com_ref (the last three knobs):
     at their lower bounds they read 1.5, 4.0 and 0.25 m, and every other cerebellar value keeps
     the base's."""
-    hold = ("swing_phase", "swing_width")
-    probe = search_landing.Probe("heel_loops", hold=hold)
-    base = sbbw_jax.load_params("walk_fow")
-    u = probe.unit(base)
-    np.testing.assert_allclose(u[:-3], search_landing.Probe("heel_trunk", hold=hold).unit(base),
-                               rtol=1e-6)
-    u[-3:] = 0.0
-    p = probe.at(base, u)
+    p, base = _with_appended_knobs_at("heel_loops", "heel_trunk", 0.0)
     np.testing.assert_allclose(np.asarray(p.cerebellum.gk), [1.5, 4.0], rtol=1e-6)
     assert float(p.cerebellum.reference[0]) == pytest.approx(0.25, rel=1e-6)
-    moved = [f.name for f in dataclasses.fields(base.cerebellum)
-             if not np.allclose(getattr(p.cerebellum, f.name),
-                                getattr(base.cerebellum, f.name), rtol=1e-6, atol=0)]
-    assert moved == ["gk", "reference"]
+    assert _moved_fields(p.cerebellum, base.cerebellum) == ["gk", "reference"]
 
 
 def test_the_push_term_counts_the_time_down_from_the_pushs_onset():

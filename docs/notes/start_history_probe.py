@@ -10,14 +10,13 @@ import importlib
 import pathlib
 import sys
 
+import equinox as eqx
+
 import sbbw_jax
-from sbbw_jax import analysis
 from sbbw_jax import state as st
 from sbbw_jax.delays import delay_line
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "fitting"))
-import assess_walk as aw  # noqa: E402
 import start_sink_probe as sink_probe  # noqa: E402
 
 step = importlib.import_module("sbbw_jax.step")  # the module (sbbw_jax.step is the function)
@@ -30,8 +29,8 @@ def held_start(params, start: st.ModelState) -> st.ModelState:
     (_, cortical, motor), *_ = step._neural(sbbw_jax.standing.at(params, start.t, start.initiation),
                                             start, q, tactile)
     n = params.config.n_taps
-    return start.__class__(**{**vars(start), "cortical": delay_line(n, cortical),
-                              "motor": delay_line(n, motor)})
+    return eqx.tree_at(lambda s: (s.cortical, s.motor), start,
+                       (delay_line(n, cortical), delay_line(n, motor)))
 
 
 def main(name: str, history: str, sinks_mm: list[float]) -> None:
@@ -42,16 +41,7 @@ def main(name: str, history: str, sinks_mm: list[float]) -> None:
         start = st._initial_state.__wrapped__(params, "walking")  # uncompiled: traced afresh
         if history == "held":
             start = held_start(params, start)
-        tr, m = analysis.walk(params, 30.0, state=start)
-        at = aw.peak_foot_grf_moment(tr)
-        print(f"{history} sink {sink:5.1f} mm: fell {m['fell']} speed {m['speed_mps']:.3f} m/s, "
-              f"peak {m['peak_vertical_grf_bw']:.2f} BW at {at['t_s']:.2f} s ({at['foot']}, heel "
-              f"touching at {at['heel_touch_speed_mps']:.2f} m/s), after 2 s "
-              f"{aw.peak_foot_grf_after_bw(tr, params):.2f} BW, on a stop "
-              f"{aw.time_on_a_stop_fraction(tr):.3f}", flush=True)
-        for foot, peaks in zip(("right", "left"), sink_probe.landing_peaks(tr, params),
-                               strict=True):
-            print(f"   {foot} landings (s, BW): {peaks}")
+        sink_probe.report(f"{history} sink {sink:5.1f} mm", params, start)
 
 
 if __name__ == "__main__":

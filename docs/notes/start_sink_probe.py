@@ -46,15 +46,21 @@ def main(name: str, sinks_mm: list[float]) -> None:
     for sink in sinks_mm:
         SINK[0] = sink * 1e-3
         start = st._initial_state.__wrapped__(params, "walking")  # uncompiled: traced afresh
-        tr, m = analysis.walk(params, 30.0, state=start)
-        at = aw.peak_foot_grf_moment(tr)
-        print(f"sink {sink:5.1f} mm: fell {m['fell']} speed {m['speed_mps']:.3f} m/s, peak "
-              f"{m['peak_vertical_grf_bw']:.2f} BW at {at['t_s']:.2f} s ({at['foot']}, heel "
-              f"touching at {at['heel_touch_speed_mps']:.2f} m/s), after 2 s "
-              f"{aw.peak_foot_grf_after_bw(tr, params):.2f} BW, on a stop "
-              f"{aw.time_on_a_stop_fraction(tr):.3f}", flush=True)
-        for foot, peaks in zip(("right", "left"), landing_peaks(tr, params), strict=True):
-            print(f"   {foot} landings (s, BW): {peaks}")
+        report(f"sink {sink:5.1f} mm", params, start)
+
+
+def report(label: str, params, start) -> None:
+    """Walk 30 s from `start` and print the whole run's GRF peak, the GRF after 2 s, the time on
+    a stop and each landing's peak in the first 4 s."""
+    tr, m = analysis.walk(params, 30.0, state=start)
+    at = aw.peak_foot_grf_moment(tr)
+    print(f"{label}: fell {m['fell']} speed {m['speed_mps']:.3f} m/s, peak "
+          f"{m['peak_vertical_grf_bw']:.2f} BW at {at['t_s']:.2f} s ({at['foot']}, heel "
+          f"touching at {at['heel_touch_speed_mps']:.2f} m/s), after 2 s "
+          f"{aw.peak_foot_grf_after_bw(tr, params):.2f} BW, on a stop "
+          f"{aw.time_on_a_stop_fraction(tr):.3f}", flush=True)
+    for foot, peaks in zip(("right", "left"), landing_peaks(tr, params), strict=True):
+        print(f"   {foot} landings (s, BW): {peaks}")
 
 
 if __name__ == "__main__":
