@@ -66,7 +66,9 @@ def main(argv=None):
                     and r["max_force_n"] is not None and np.isfinite(r["max_force_n"])),
                    default=None) for d in ("forward", "backward")}
     at = {(r["direction"], r["phase"]): r["max_force_n"] for r in table}
+
     def survived_at(d, ph):
+        """The largest force survived at (direction, phase), else the paper's force."""
         v = at.get((d, ph))
         return v if v is not None and np.isfinite(v) and v > 0 else PAPER[d]
 
