@@ -47,13 +47,17 @@ heel_loops` also searches the long loops' gains gk_COM, gk_trunk and x_com_ref.
 at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1);
 `--slow-radius-weight W` the same term of the slow variant (f_PG 0.8, eta_PG 0.9) at its
 sections 12 and 20 (`search_walk.slow_radius_term`; session 34: a slow walk that survives 30 s
-can still be an unstable orbit).
+can still be an unstable orbit). `--robust-slow R,...` also runs the slow variant from starts
+with the planted hip speed scaled by 1 + R, the shortest survival counting (session 42: an
+unstable slow orbit walks from one start only, and in one precision); `--robust-slow-gains
+PATH*S,...` does the same with one value scaled per copy (`cerebellum.gk[0]*1.01`).
 
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk|heel_loops] \
       [--seconds 12] [--push-weight W] \
-      [--start KNOBS.npy] [--flat-weight W] [--robust EPS] [--robust-threshold RAD] \
+      [--start KNOBS.npy] [--flat-weight W] [--robust EPS] [--robust-slow R,...] \
+      [--robust-slow-gains PATH*S,...] [--robust-threshold RAD] \
       [--robust-heel D] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
       [--torque-weight W] [--slow-weight W] [--slow-seconds S] [--grf-limit BW] \
       [--grf-weight W] [--hold NAME,...] [--emg-weight W] [--emg-muscles NAME,...] \
@@ -65,6 +69,7 @@ Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knob
 
 import argparse
 import pathlib
+import re
 import sys
 
 import equinox as eqx
@@ -365,8 +370,43 @@ def stiffer_heel(params, delta: float):
                        params.contact.heel_pad.at[0].add(delta))
 
 
+def faster_start(params, robust: float):
+    """`params` with the walking start's planted hip speed scaled by 1 + `robust`."""
+    return eqx.tree_at(lambda p: p.initial.planted_hip_speed, params,
+                       params.initial.planted_hip_speed * (1.0 + robust))
+
+
+def scaled_copies(params, changes) -> list:
+    """`params` under each (target path, scale) of `changes` (`sweep.Axis` targets such as
+    `cerebellum.gk[0]`), one copy per change."""
+    paths = tuple(dict.fromkeys(path for path, _ in changes))
+    values = [[scale if p == path else 1.0 for p in paths] for path, scale in changes]
+    axis = sweep.Axis("change", tuple(f"{path}*{scale:g}" for path, scale in changes), paths,
+                      np.asarray(values), mode="scale")
+    batch = sweep.grid_members(params, [axis]).params
+    return [jax.tree.map(lambda x: x[i], batch) for i in range(len(changes))]
+
+
+def parse_changes(text: str) -> tuple:
+    """`PATH*SCALE,...` -> ((path, scale), ...), commas inside a path's index kept
+    (`pattern.synergy[0,2]*0.99`); ValueError naming the malformed item."""
+    changes = []
+    for item in filter(None, re.split(r",(?![^\[]*\])", text)):
+        path, _, scale = item.rpartition("*")
+        try:
+            value = float(scale)
+        except ValueError:
+            path = ""
+        if not path:
+            raise ValueError(f"robust_slow_gains: {item!r}, expected PATH*SCALE such as "
+                             f"cerebellum.gk[0]*1.01")
+        changes.append((path, value))
+    return tuple(changes)
+
+
 def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float = 0.0,
-              robust_heel: float = 0.0):
+              robust_heel: float = 0.0, robust_slow: tuple[float, ...] = (),
+              robust_slow_gains: tuple = ()):
     """Unit-cube points (n, d) -> (costs (n,), slap fractions (n,)), one vmapped batch. With
     `robust` > 0 each point also runs from a walking start whose planted hip speed is scaled by
     1 + `robust` (as `fitting/search_walk.py --robust`), and its cost is the worse of the two:
@@ -376,13 +416,20 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
     the threshold the lower the GRF peak, until the walk falls (session 28: within 0.004 rad
     of the searched point), so without it the search settles on that edge. With `robust_heel`
     > 0 each point also runs with its heel pad that much stiffer (`stiffer_heel`; session 31:
-    `walk_fow`'s GRF after 2 s crosses 1.5 BW at +0.02), and again the worst cost counts."""
+    `walk_fow`'s GRF after 2 s crosses 1.5 BW at +0.02), and again the worst cost counts. For
+    each r of `robust_slow` the slow variant of `--slow-weight` also runs from its own start
+    with the planted hip speed scaled by 1 + r, and the shortest survival counts (session 42:
+    push7's slow orbit, stride-map radius 1.66, walks 30 s from its start in float32 but falls
+    from r -0.002 and +0.005, and in float64; the shipped `walk_fow`'s walks from all). Each
+    (path, scale) of `robust_slow_gains` adds a slow copy with that value scaled
+    (`scaled_copies`), the shortest survival again counting (session 42: push9's slow walk,
+    up from every perturbed start, falls under 3 of 10 gain changes of 1-2 % in float32)."""
+    if (robust_slow or robust_slow_gains) and not probe.slow_weight:
+        raise ValueError("robust_slow: needs the probe's slow_weight > 0")
     stop_limit = assess_walk.walk_points(base, probe.seconds)["max_time_on_a_stop_fraction"]
     starts = [sbbw_jax.initial_state(base, "walking")]
     if robust:
-        faster = eqx.tree_at(lambda p: p.initial.planted_hip_speed, base,
-                             base.initial.planted_hip_speed * (1.0 + robust))
-        starts.append(sbbw_jax.initial_state(faster, "walking"))
+        starts.append(sbbw_jax.initial_state(faster_start(base, robust), "walking"))
     batched = jax.jit(jax.vmap(lambda p, s, f: sbbw_jax.simulate(
         p, s, probe.seconds, sbbw_jax.Drive(push_force=f))))
     unpushed = push_forces(base, probe.seconds, 0.0, 0.0)
@@ -399,6 +446,11 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         stack = lambda *x: jnp.stack(x)  # noqa: E731
         slow = [search_walk.slow_params(p) for p in members] if probe.slow_weight else []
         slowed = [(p, sbbw_jax.initial_state(p, "walking")) for p in slow]
+        slowed += [(p, sbbw_jax.initial_state(faster_start(p, r), "walking"))
+                   for r in robust_slow for p in slow]
+        changed = [scaled_copies(p, robust_slow_gains) for p in slow] if robust_slow_gains else []
+        slowed += [(c[i], sbbw_jax.initial_state(c[i], "walking"))
+                   for i in range(len(robust_slow_gains)) for c in changed]
         tests = PUSH_TESTS if probe.push_weight else ()
         pushed = [(p, starts[0]) for _ in tests for p in members]
         both = runs + lesioned + slowed + pushed
@@ -423,9 +475,10 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
             costs = costs + probe.push_weight * np.reshape(down, (len(tests), -1)).sum(0)
         if probe.slow_weight:
             at = len(runs) + len(lesioned)
-            window = out["status"][at:at + len(slow), :int(round(
+            window = out["status"][at:at + len(slowed), :int(round(
                 probe.slow_seconds / base.config.dt))]
-            costs = costs + probe.slow_weight * search_walk.slow_term((window == 0).mean(axis=1))
+            up = (window == 0).mean(axis=1).reshape(-1, len(members)).min(axis=0)
+            costs = costs + probe.slow_weight * search_walk.slow_term(up)
         slap = np.array([m.get("slap_fraction", 1.0) for _, m in scored[:len(members)]])
         for weight, terms in ((probe.radius_weight, radius_terms),
                               (probe.slow_radius_weight, slow_radius_terms)):
@@ -524,6 +577,12 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--start", metavar="KNOBS.npy", help="search from this point")
     parser.add_argument("--robust", type=float, default=0.0, metavar="EPS")
+    parser.add_argument("--robust-slow", default="", metavar="R,...",
+                        help="also run the slow variant from starts with the planted hip speed "
+                             "scaled by 1 + R; the shortest survival counts")
+    parser.add_argument("--robust-slow-gains", default="", metavar="PATH*S,...",
+                        help="also run the slow variant with each PATH (a sweep target such as "
+                             "cerebellum.gk[0]) scaled by S; the shortest survival counts")
     parser.add_argument("--robust-heel", type=float, default=0.0, metavar="D",
                         help="also score each point with the heel pad's stiffness scale this "
                              "much higher; the worse counts")
@@ -586,8 +645,10 @@ def main(argv=None):
     base = sbbw_jax.load_params(args.params)
     if args.mode == "search":
         start = np.load(args.start) if args.start else probe.unit(base)
+        robust_slow = tuple(float(r) for r in filter(None, args.robust_slow.split(",")))
         cma_stage.run(evaluator(probe, base, args.robust, args.robust_threshold,
-                                args.robust_heel), start,
+                                args.robust_heel, robust_slow,
+                                parse_changes(args.robust_slow_gains)), start,
                       args.sigma, args.seed, args.generations, pathlib.Path(args.knobs_file),
                       diagnostic="slap_fraction")
     show(probe, base, np.load(args.knobs_file))

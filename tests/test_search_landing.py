@@ -13,7 +13,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "fitting"))
 import sbbw_jax  # noqa: E402
 import search_landing  # noqa: E402
-from sbbw_jax.constants import BFL, BFS, IP, KNEE, TA  # noqa: E402
+from sbbw_jax.constants import BFL, BFS, IP, KNEE, RET, TA  # noqa: E402
 
 DT = 0.0005
 # Each landing-searched set: (name, knob record, --knobs, --hold, base, start-up), paths as its
@@ -183,6 +183,36 @@ def test_the_slow_variants_window_must_lie_inside_the_horizon():
     assert search_landing.Probe("heel_bfs", seconds=20.0, slow_seconds=20.0).slow_seconds == 20.0
     with pytest.raises(ValueError, match="slow_seconds: 25.0 s, allowed \\(0, seconds = 20.0\\]"):
         search_landing.Probe("heel_bfs", seconds=20.0, slow_seconds=25.0)
+
+
+def test_the_slow_variants_perturbed_starts_scale_the_planted_hip_speed_only():
+    """`faster_start(p, r)` scales `initial.planted_hip_speed` by 1 + r and keeps the rest;
+    `robust_slow` without a slow variant in the batch is refused, before any rollout."""
+    base = sbbw_jax.load_params("walk_fow")
+    moved = search_landing.faster_start(base, -0.002)
+    np.testing.assert_allclose(moved.initial.planted_hip_speed,
+                               base.initial.planted_hip_speed * 0.998, rtol=1e-6)
+    assert _moved_fields(moved.initial, base.initial) == ["planted_hip_speed"]
+    with pytest.raises(ValueError, match="robust_slow: needs the probe's slow_weight > 0"):
+        search_landing.evaluator(search_landing.Probe("heel_loops"), base, robust_slow=(0.005,))
+
+
+def test_the_slow_variants_gain_changes_scale_one_value_per_copy():
+    """`parse_changes` reads `PATH*SCALE` items, commas inside an index kept; each copy of
+    `scaled_copies` has its one value scaled and every other as the base's."""
+    changes = search_landing.parse_changes("cerebellum.gk[0]*1.01,pattern.synergy[0,2]*0.99")
+    assert changes == (("cerebellum.gk[0]", 1.01), ("pattern.synergy[0,2]", 0.99))
+    with pytest.raises(ValueError, match="robust_slow_gains: '1.01', expected PATH\\*SCALE"):
+        search_landing.parse_changes("1.01")
+    base = sbbw_jax.load_params("walk_fow")
+    gk, synergy = search_landing.scaled_copies(base, changes)
+    np.testing.assert_allclose(gk.cerebellum.gk, base.cerebellum.gk * np.array([1.01, 1.0]),
+                               rtol=1e-6)
+    assert _moved_fields(gk.pattern, base.pattern) == []
+    expected = np.asarray(base.pattern.synergy).copy()
+    expected[IP, RET] *= 0.99  # IP, RET = 0, 2
+    np.testing.assert_allclose(synergy.pattern.synergy, expected, rtol=1e-6)
+    assert _moved_fields(synergy.cerebellum, base.cerebellum) == []
 
 
 def test_a_stiffer_heel_moves_the_heel_pads_stiffness_scale_only():
