@@ -1,0 +1,82 @@
+"""Probe for the calibration notebook (session 42): the line in `fitting/search_landing.py
+--knobs heel_loops`' unit cube from A to B (`--hold swing_phase,swing_width`, around the shipped
+`walk_fow`), as session 35's midpoint of sr6 and sr8. Per point a (A + a (B - A)): the 30 s hard
+walk (fall or speed), P10's pushes over 15 s (+60 N and +70 N at 0 %, -90 N at 50 % of the 4th
+cycle: fall or speed over the last 2 s), and the slow variant over 30 s as it is and under
+`slow_robustness_probe.GAIN_CHANGES` (how many of the 11 walk). One vmapped batch a kind of
+rollout, in the current precision.
+
+Usage: python docs/notes/push_line_probe.py A.npy B.npy 0,0.25,0.5,0.75,1
+       (A.npy "walk_fow": the shipped set's own point)
+"""
+
+import pathlib
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import sbbw_jax
+from sbbw_jax import metrics
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "fitting"))
+sys.path.insert(0, str(ROOT / "docs" / "notes"))
+import search_landing  # noqa: E402
+import search_walk  # noqa: E402
+from slow_robustness_probe import GAIN_CHANGES  # noqa: E402
+
+PUSHES = ((60.0, 0.0), (70.0, 0.0), (-90.0, 0.5))  # (N, forward +; onset phase)
+WINDOW_S = 2.0  # s: the speed window at the end of a pushed rollout (P10's)
+
+
+def batch(members, seconds, pushes=None):
+    """Numpy trajectories of `members` from their walking starts, each with its push (N)."""
+    stack = lambda *x: jnp.stack(x)  # noqa: E731
+    starts = [sbbw_jax.initial_state(p, "walking") for p in members]
+    forces = pushes if pushes is not None else [
+        search_landing.push_forces(p, seconds, 0.0, 0.0) for p in members]
+    run = jax.jit(jax.vmap(lambda p, s, f: sbbw_jax.simulate(
+        p, s, seconds, sbbw_jax.Drive(push_force=f))))
+    return metrics.trajectory_to_numpy(run(jax.tree.map(stack, *members),
+                                           jax.tree.map(stack, *starts), jnp.stack(forces)))
+
+
+def fall_or_speed(out, i, params, window=None):
+    """'F t' if rollout i fell, else its speed [m/s] (over the last `window` s if given)."""
+    tr = {k: v[i] for k, v in out.items()}
+    m = metrics.gait_metrics(tr, params)
+    if m["fell"]:
+        return f"F {m['fall_time_s']:.1f}"
+    if window is None:
+        return f"{m['speed_mps']:.2f}"
+    late = tr["t"] >= tr["t"][-1] - window
+    x = tr["com"][late, 0]
+    return f"{(x[-1] - x[0]) / (tr['t'][late][-1] - tr['t'][late][0]):.2f}"
+
+
+if __name__ == "__main__":
+    probe = search_landing.Probe("heel_loops", hold=("swing_phase", "swing_width"))
+    base = sbbw_jax.load_params("walk_fow")
+    a_u, b_u = (probe.unit(base) if f == "walk_fow" else np.load(f) for f in sys.argv[1:3])
+    alphas = [float(a) for a in sys.argv[3].split(",")]
+    points = [probe.at(base, a_u + a * (b_u - a_u)) for a in alphas]
+    walks = batch(points, 30.0)
+    pushed_members = [p for p in points for _ in PUSHES]
+    pushed = batch(pushed_members, 15.0, [search_landing.push_forces(p, 15.0, f, ph)
+                                          for p in points for f, ph in PUSHES])
+    slow = [search_walk.slow_params(p) for p in points]
+    slow_members = [q for s in slow for q in (s, *search_landing.scaled_copies(s, GAIN_CHANGES))]
+    slowed = batch(slow_members, 30.0)
+    per = 1 + len(GAIN_CHANGES)
+    for k, (a, p) in enumerate(zip(alphas, points, strict=True)):
+        cells = [fall_or_speed(pushed, k * len(PUSHES) + j, p, WINDOW_S)
+                 for j in range(len(PUSHES))]
+        slow_up = [not metrics.gait_metrics({key: v[k * per + j] for key, v in slowed.items()},
+                                            slow_members[k * per + j])["fell"]
+                   for j in range(per)]
+        print(f"a {a:4.2f}: walk {fall_or_speed(walks, k, p)}  "
+              + "  ".join(f"{f:+.0f}@{ph:g}: {c}" for (f, ph), c in zip(PUSHES, cells))
+              + f"  slow {'walks' if slow_up[0] else 'falls'}, {sum(slow_up)} of {per} up",
+              flush=True)
