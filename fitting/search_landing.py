@@ -334,10 +334,15 @@ POINT9_LESIONS = sweep.lesion_axis(("no_com_loop", "weak_trunk_loop"))
 LESION_FALL_S = 10.0
 
 
+def axis_copies(params, axis: sweep.Axis) -> list:
+    """`params` under each entry of a sweep `axis`, one copy per entry."""
+    batch = sweep.grid_members(params, [axis]).params
+    return [jax.tree.map(lambda x: x[i], batch) for i in range(len(axis))]
+
+
 def lesioned_copies(params) -> list:
     """`params` under each of `POINT9_LESIONS` (`sweep.LESIONS`' scale factors)."""
-    batch = sweep.grid_members(params, [POINT9_LESIONS]).params
-    return [jax.tree.map(lambda x: x[i], batch) for i in range(len(POINT9_LESIONS))]
+    return axis_copies(params, POINT9_LESIONS)
 
 
 # P10 (Fig. 16): the paper's model survives 70 N forward at 0 % and 75 N backward at 50 % of
@@ -381,10 +386,9 @@ def scaled_copies(params, changes) -> list:
     `cerebellum.gk[0]`), one copy per change."""
     paths = tuple(dict.fromkeys(path for path, _ in changes))
     values = [[scale if p == path else 1.0 for p in paths] for path, scale in changes]
-    axis = sweep.Axis("change", tuple(f"{path}*{scale:g}" for path, scale in changes), paths,
-                      np.asarray(values), mode="scale")
-    batch = sweep.grid_members(params, [axis]).params
-    return [jax.tree.map(lambda x: x[i], batch) for i in range(len(changes))]
+    return axis_copies(params, sweep.Axis(
+        "change", tuple(f"{path}*{scale:g}" for path, scale in changes), paths,
+        np.asarray(values), mode="scale"))
 
 
 def parse_changes(text: str) -> tuple:
@@ -449,8 +453,8 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         slowed += [(p, sbbw_jax.initial_state(faster_start(p, r), "walking"))
                    for r in robust_slow for p in slow]
         changed = [scaled_copies(p, robust_slow_gains) for p in slow] if robust_slow_gains else []
-        slowed += [(c[i], sbbw_jax.initial_state(c[i], "walking"))
-                   for i in range(len(robust_slow_gains)) for c in changed]
+        slowed += [(c, sbbw_jax.initial_state(c, "walking"))
+                   for copies in zip(*changed) for c in copies]  # change-major, as the rest
         tests = PUSH_TESTS if probe.push_weight else ()
         pushed = [(p, starts[0]) for _ in tests for p in members]
         both = runs + lesioned + slowed + pushed

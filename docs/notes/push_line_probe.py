@@ -13,8 +13,6 @@ Usage: python docs/notes/push_line_probe.py A.npy B.npy 0,0.25,0.5,0.75,1
 import pathlib
 import sys
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 
 import sbbw_jax
@@ -25,22 +23,10 @@ sys.path.insert(0, str(ROOT / "fitting"))
 sys.path.insert(0, str(ROOT / "docs" / "notes"))
 import search_landing  # noqa: E402
 import search_walk  # noqa: E402
-from slow_robustness_probe import GAIN_CHANGES  # noqa: E402
+from slow_robustness_probe import GAIN_CHANGES, rollouts  # noqa: E402
 
 PUSHES = ((60.0, 0.0), (70.0, 0.0), (-90.0, 0.5))  # (N, forward +; onset phase)
 WINDOW_S = 2.0  # s: the speed window at the end of a pushed rollout (P10's)
-
-
-def batch(members, seconds, pushes=None):
-    """Numpy trajectories of `members` from their walking starts, each with its push (N)."""
-    stack = lambda *x: jnp.stack(x)  # noqa: E731
-    starts = [sbbw_jax.initial_state(p, "walking") for p in members]
-    forces = pushes if pushes is not None else [
-        search_landing.push_forces(p, seconds, 0.0, 0.0) for p in members]
-    run = jax.jit(jax.vmap(lambda p, s, f: sbbw_jax.simulate(
-        p, s, seconds, sbbw_jax.Drive(push_force=f))))
-    return metrics.trajectory_to_numpy(run(jax.tree.map(stack, *members),
-                                           jax.tree.map(stack, *starts), jnp.stack(forces)))
 
 
 def fall_or_speed(out, i, params, window=None):
@@ -62,13 +48,13 @@ if __name__ == "__main__":
     a_u, b_u = (probe.unit(base) if f == "walk_fow" else np.load(f) for f in sys.argv[1:3])
     alphas = [float(a) for a in sys.argv[3].split(",")]
     points = [probe.at(base, a_u + a * (b_u - a_u)) for a in alphas]
-    walks = batch(points, 30.0)
+    walks = rollouts(points, 30.0)
     pushed_members = [p for p in points for _ in PUSHES]
-    pushed = batch(pushed_members, 15.0, [search_landing.push_forces(p, 15.0, f, ph)
+    pushed = rollouts(pushed_members, 15.0, [search_landing.push_forces(p, 15.0, f, ph)
                                           for p in points for f, ph in PUSHES])
     slow = [search_walk.slow_params(p) for p in points]
     slow_members = [q for s in slow for q in (s, *search_landing.scaled_copies(s, GAIN_CHANGES))]
-    slowed = batch(slow_members, 30.0)
+    slowed = rollouts(slow_members, 30.0)
     per = 1 + len(GAIN_CHANGES)
     for k, (a, p) in enumerate(zip(alphas, points, strict=True)):
         cells = [fall_or_speed(pushed, k * len(PUSHES) + j, p, WINDOW_S)

@@ -34,13 +34,22 @@ GAIN_CHANGES = (*(("cerebellum.gk[1]", s) for s in (0.98, 0.99, 1.01, 1.02)),
                 *(("pattern.synergy[0,2]", s) for s in (0.98, 0.99)))
 
 
+def rollouts(members, seconds: float, pushes=None) -> dict:
+    """Numpy trajectories of `members`, one vmapped batch from each member's walking start,
+    each with its push force per step [N] (`pushes`; none by default)."""
+    stack = lambda *x: jnp.stack(x)  # noqa: E731
+    starts = [sbbw_jax.initial_state(p, "walking") for p in members]
+    forces = pushes if pushes is not None else [
+        search_landing.push_forces(p, seconds, 0.0, 0.0) for p in members]
+    run = jax.jit(jax.vmap(lambda p, s, f: sbbw_jax.simulate(
+        p, s, seconds, sbbw_jax.Drive(push_force=f))))
+    return metrics.trajectory_to_numpy(run(jax.tree.map(stack, *members),
+                                           jax.tree.map(stack, *starts), jnp.stack(forces)))
+
+
 def run(members, labels):
     """Print each member's 30 s slow walk from its own walking start: fall time or speed."""
-    starts = [sbbw_jax.initial_state(p, "walking") for p in members]
-    stack = lambda *x: jnp.stack(x)  # noqa: E731
-    out = metrics.trajectory_to_numpy(jax.jit(jax.vmap(
-        lambda p, s: sbbw_jax.simulate(p, s, SECONDS)))(jax.tree.map(stack, *members),
-                                                        jax.tree.map(stack, *starts)))
+    out = rollouts(members, SECONDS)
     for i, (p, label) in enumerate(zip(members, labels, strict=True)):
         m = metrics.gait_metrics({k: v[i] for k, v in out.items()}, p)
         print(f"{label:28s} " + (f"falls {m['fall_time_s']:.1f} s" if m["fell"]
