@@ -41,8 +41,10 @@ with the landing's knobs (session 30: IP's mid-stance plateau, docs/notes/2026-1
 `--knobs heel_trunk` also the trunk-pitch PD to the stance hip (session 33).
 `--push-weight W` adds W x, for each of `PUSH_TESTS` (P10: 72 N forward at 0 % and 80 N
 backward at 50 % of the 4th cycle, a margin past the paper's 70 / 75 N), a pushed copy's
-fraction of the time from the push's onset on that it is down (session 41); `--knobs
-heel_loops` also searches the long loops' gains gk_COM, gk_trunk and x_com_ref.
+fraction of the time from the push's onset on that it is down (session 41); `--push-tests
+N@PHASE,...` replaces `PUSH_TESTS` (a ladder such as `60@0,66@0,72@0,-80@0.5` scores the
+forces a point takes short of the largest; session 43); `--knobs heel_loops` also searches the
+long loops' gains gk_COM, gk_trunk and x_com_ref.
 `--radius-weight W` adds W x `search_walk.radius_term` (the stride map's largest |multiplier|
 at F1's sections past 0.97; 0.6 s a member, `jax.lax.map`; session 32: `walk_fow`'s F1);
 `--slow-radius-weight W` the same term of the slow variant (f_PG 0.8, eta_PG 0.9) at its
@@ -55,7 +57,7 @@ PATH*S,...` does the same with one value scaled per copy (`cerebellum.gk[0]*1.01
 Usage (from the repository root; KNOBS.npy: a unit-cube point of the chosen knobs):
   python fitting/search_landing.py search OUT.npy --generations 60 --sigma 0.2 --seed 1 \
       [--knobs printed|fow|braking|heel|heel_ip|heel_bfs|heel_trunk|heel_loops] \
-      [--seconds 12] [--push-weight W] \
+      [--seconds 12] [--push-weight W] [--push-tests N@PHASE,...] \
       [--start KNOBS.npy] [--flat-weight W] [--robust EPS] [--robust-slow R,...] \
       [--robust-slow-gains PATH*S,...] [--robust-threshold RAD] \
       [--robust-heel D] [--biphasic-weight W] [--smooth-weight W] [--lesion-weight W] \
@@ -184,7 +186,8 @@ class Probe:
                  trunk_weight: float = 5.0, radius_weight: float = 0.0,
                  slow_seconds: float = search_walk.VARIANT_SECONDS, grf_weight: float = 20.0,
                  slow_radius_weight: float = 0.0, speed_weight: float = 10.0,
-                 speed_tolerance: float = 0.04, push_weight: float = 0.0):
+                 speed_tolerance: float = 0.04, push_weight: float = 0.0,
+                 push_tests: tuple | None = None):
         unknown = set(hold) - {k[0] for k in KNOB_SETS[knobs]}
         if unknown:
             raise ValueError(f"hold: {sorted(unknown)} not among the '{knobs}' knobs "
@@ -198,6 +201,11 @@ class Probe:
         self.radius_weight, self.slow_radius_weight = radius_weight, slow_radius_weight
         self.speed_weight, self.speed_tolerance = speed_weight, speed_tolerance
         self.push_weight = push_weight
+        self.push_tests = PUSH_TESTS if push_tests is None else tuple(push_tests)
+        for newtons, phase in self.push_tests:
+            if newtons == 0 or not 0 <= phase < 1:
+                raise ValueError(f"push_tests: ({newtons} N, phase {phase}), allowed a nonzero "
+                                 f"force and a phase in [0, 1)")
         if not 0 < slow_seconds <= seconds:
             raise ValueError(f"slow_seconds: {slow_seconds} s, allowed (0, seconds = {seconds}]")
         self.slow_seconds = slow_seconds
@@ -357,6 +365,20 @@ def push_forces(params, seconds: float, newtons: float, phase: float):
                                phase)
 
 
+def parse_push_tests(text: str) -> tuple:
+    """`N@PHASE,...` -> ((newtons, phase), ...) (forward +, phase a cycle fraction);
+    ValueError naming the malformed item."""
+    tests = []
+    for item in filter(None, text.split(",")):
+        try:
+            newtons, phase = (float(x) for x in item.split("@"))
+        except ValueError:
+            raise ValueError(f"push_tests: {item!r}, expected N@PHASE such as 72@0 or "
+                             f"-80@0.5") from None
+        tests.append((newtons, phase))
+    return tuple(tests)
+
+
 def push_down_fraction(status: np.ndarray, onset_step: int) -> float:
     """The fraction of the steps from a push's onset on that a rollout (`status`, (n,)) is down."""
     return float((status[onset_step:] != 0).mean())
@@ -455,7 +477,7 @@ def evaluator(probe: Probe, base, robust: float = 0.0, robust_threshold: float =
         changed = [scaled_copies(p, robust_slow_gains) for p in slow] if robust_slow_gains else []
         slowed += [(c, sbbw_jax.initial_state(c, "walking"))
                    for copies in zip(*changed) for c in copies]  # change-major, as the rest
-        tests = PUSH_TESTS if probe.push_weight else ()
+        tests = probe.push_tests if probe.push_weight else ()
         pushed = [(p, starts[0]) for _ in tests for p in members]
         both = runs + lesioned + slowed + pushed
         pushes = [unpushed] * (len(both) - len(pushed)) + [
@@ -624,6 +646,9 @@ def main(argv=None):
     parser.add_argument("--push-weight", type=float, default=0.0, metavar="W",
                         help="adds W x each PUSH_TESTS copy's fraction of the time from its "
                              "push's onset on that it is down (P10)")
+    parser.add_argument("--push-tests", default="", metavar="N@PHASE,...",
+                        help="the pushes of --push-weight in place of PUSH_TESTS (N forward +, "
+                             "onset phase a fraction of the 4th cycle)")
     parser.add_argument("--hold", default="", metavar="NAME,...",
                         help="knobs of --knobs kept at the base's values (not searched)")
     parser.add_argument("--start-from", metavar="SET",
@@ -641,7 +666,8 @@ def main(argv=None):
                   radius_weight=args.radius_weight, slow_seconds=args.slow_seconds,
                   grf_weight=args.grf_weight, slow_radius_weight=args.slow_radius_weight,
                   speed_weight=args.speed_weight, speed_tolerance=args.speed_tolerance,
-                  push_weight=args.push_weight)
+                  push_weight=args.push_weight,
+                  push_tests=parse_push_tests(args.push_tests) or None)
     if args.mode == "export":
         export(probe, args.params, np.load(args.knobs_file), pathlib.Path(args.out),
                args.start_from)

@@ -176,6 +176,21 @@ def test_the_push_term_counts_the_time_down_from_the_pushs_onset():
         pytest.approx(0.25, abs=1.0 / after)
 
 
+def test_a_push_ladder_replaces_the_default_tests_and_bad_pushes_are_refused():
+    """`parse_push_tests` reads `N@PHASE` items into the probe's pushes (`PUSH_TESTS` when
+    none are given); a malformed item, a zero force or a phase outside [0, 1) is an error."""
+    ladder = search_landing.parse_push_tests("60@0,66@0,-80@0.5")
+    assert ladder == ((60.0, 0.0), (66.0, 0.0), (-80.0, 0.5))
+    assert search_landing.Probe("heel_loops", push_tests=ladder).push_tests == ladder
+    assert search_landing.Probe("heel_loops").push_tests == search_landing.PUSH_TESTS
+    with pytest.raises(ValueError, match="push_tests: '72', expected N@PHASE"):
+        search_landing.parse_push_tests("72")
+    for bad in ((0.0, 0.0), (72.0, 1.0), (72.0, -0.1)):
+        with pytest.raises(ValueError, match="push_tests: .* allowed a nonzero force and a "
+                                             "phase in \\[0, 1\\)"):
+            search_landing.Probe("heel_loops", push_tests=(bad,))
+
+
 def test_the_slow_variants_window_must_lie_inside_the_horizon():
     """`slow_seconds` defaults to `search_walk.VARIANT_SECONDS` (10 s) and may cover the whole
     `seconds` horizon of the batch's rollouts, not more: past it there is nothing to score."""
