@@ -1,14 +1,19 @@
-"""Probe for the calibration notebook (session 42): does a set's slow variant (f_PG 0.8,
+"""Probe for the calibration notebook (sessions 42-43): does a set's slow variant (f_PG 0.8,
 eta_PG 0.9, issue 3 point 3) keep walking 30 s hard from perturbed starts and under small gain
 changes? One vmapped batch in the current precision (`JAX_ENABLE_X64=1` for float64).
 
 `starts SET R,...`: from its walking start and from starts with the planted hip speed scaled by
 1 + R (`fitting/search_landing.faster_start`). `gains SET`: under `GAIN_CHANGES`, one value
-scaled per rollout (`fitting/search_landing.scaled_copies`). Prints each rollout's fall time or
-mean speed.
+scaled per rollout (`fitting/search_landing.scaled_copies`). `knobs SET D`: each knob of the
+landing search (`fitting/search_landing.py --knobs heel_loops --hold swing_phase,swing_width`)
+moved by -D and +D in its unit cube, one at a time; `random SET SIGMA N SEED`: N moves of all
+those knobs at once, each coordinate normal with SD SIGMA (as a CMA-ES sample). Prints each
+rollout's fall time or mean speed.
 
 Usage: python docs/notes/slow_robustness_probe.py starts walk_fow 0.001,0.002,-0.002,0.005
        python docs/notes/slow_robustness_probe.py gains walk_fow
+       python docs/notes/slow_robustness_probe.py knobs walk_fow 0.01
+       python docs/notes/slow_robustness_probe.py random walk_fow 0.007 16 0
 """
 
 import pathlib
@@ -16,6 +21,7 @@ import sys
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 import sbbw_jax
 from sbbw_jax import metrics
@@ -63,6 +69,19 @@ if __name__ == "__main__":
         scales = [0.0] + [float(r) for r in sys.argv[3].split(",")]
         run([search_landing.faster_start(slow, r) for r in scales],
             [f"planted hip speed x(1 {r:+g})" for r in scales])
+    elif mode in ("knobs", "random"):
+        base = sbbw_jax.load_params(name)
+        probe = search_landing.Probe("heel_loops", hold=("swing_phase", "swing_width"))
+        u0, size = probe.unit(base), float(sys.argv[3])
+        if mode == "knobs":
+            moves = [(f"{knob} {sign * size:+g}", sign * size * np.eye(u0.size)[i])
+                     for i, (knob, *_) in enumerate(probe.knobs) for sign in (-1, 1)]
+        else:
+            rng = np.random.default_rng(int(sys.argv[5]))
+            moves = [(f"random {k}, |move| {np.linalg.norm(d):.3f}", d) for k, d in
+                     enumerate(size * rng.standard_normal((int(sys.argv[4]), u0.size)))]
+        run([slow] + [search_walk.slow_params(probe.at(base, u0 + d)) for _, d in moves],
+            ["as it is"] + [label for label, _ in moves])
     else:
         run([slow, *search_landing.scaled_copies(slow, GAIN_CHANGES)],
             ["as it is"] + [f"{path} x{s:g}" for path, s in GAIN_CHANGES])
