@@ -11,7 +11,10 @@ sessions 13-26 (`radius-r6`). `CHAIN` goes on from there, in the order the steps
   land2 ... sr8, with the hand edits between them: a tonic level taken from the base, IP's and
   BFS's knobs appended at the base's values, the trunk PD's gains set from a grid), the
   midpoint of sr6 and sr8, the standing schedule of land6, the launches of bfs6, bfs11 and the
-  midpoint, and the export (`walk_fow`).
+  midpoint, and the export of session 35's set (`walk_fow-s35`); then P10's segment
+  (calibration notebook, sessions 41-43): push9's record (given: searched from `walk_fow-s35`
+  in sessions 41-42, not rerun here), the screen's draw about it, the polish search pol1, its
+  launch and the export (`walk_fow`).
 
 Each step is the command that was run, with its seed, and writes `OUT/NAME.npy` (knobs) or
 `OUT/NAME/walk.json` (a set) and, when it finishes, a marker `OUT/done/NAME.json` (its wall
@@ -178,6 +181,14 @@ def midpoint(a, b):
     return 0.5 * np.asarray(a) + 0.5 * np.asarray(b)
 
 
+def screen_draw(push9):
+    """The 28th point of the screen about push9 (calibration notebook, session 43:
+    `docs/notes/push_line_probe.py random push9 0.01 96 2 DIR`): push9 + 0.01 x row 28 of the
+    standard normal draw of seed 2, clipped to the unit cube."""
+    move = 0.01 * np.random.default_rng(2).standard_normal((96, len(push9)))[28]
+    return np.clip(np.asarray(push9) + move, 0.0, 1.0)
+
+
 def _r(name):
     return RECORDS + name
 
@@ -201,6 +212,15 @@ LS = ("--knobs", "heel_trunk", "--hold", ",".join(HELD), "--seconds", "20", "--f
       "--params", "@f9-set", "--sigma", "0.015", "--generations", "30")
 SR6 = (*LS, "--slow-radius-weight", "10", "--grf-limit", "1.42", "--grf-weight", "200",
        "--sigma", "0.01")
+SLOW_GAINS = ",".join(f"cerebellum.{path}*{scale}" for path in ("gk[0]", "reference[0]", "gk[1]")
+                      for scale in ("0.99", "1.01"))
+POLISH = ("--knobs", "heel_loops", "--hold", ",".join(HELD), "--seconds", "20",
+          "--flat-weight", "5", "--biphasic-weight", "5", "--smooth-weight", "5",
+          "--lesion-weight", "10", "--slow-weight", "40", "--slow-seconds", "20", "--robust",
+          "0.002", "--robust-slow-gains", SLOW_GAINS, "--torque-weight", "10", "--emg-weight",
+          "10", "--emg-muscles", "GM,SO,IP,BFS", "--radius-weight", "100",
+          "--slow-radius-weight", "10", "--grf-limit", "1.42", "--grf-weight", "200",
+          "--push-weight", "30", "--sigma", "0.002", "--seed", "4321", "--generations", "20")
 
 
 def _export_landing(name, knobs, probe, base, start_up, record):
@@ -315,7 +335,20 @@ CHAIN = (
     _export_landing("mid-set", "mid", "heel_trunk", "f9-set", "bfs11-launch", ""),
     Step("mid-launch", "launch", _r("2026-12-24-fow-mid-launch-standing.json"),
          ("@mid-set", "100", "40", "5", "58")),
-    _export_landing("walk_fow", "mid", "heel_trunk", "f9-set", "mid-launch",
+    _export_landing("walk_fow-s35", "mid", "heel_trunk", "f9-set", "mid-launch",
+                    _r("2026-12-25-walk-fow-s35.json")),
+    # calibration notebook, sessions 41-43: P10's pushes. push9 came from walk_fow-s35 through
+    # push3, push4, push6 and push7 (sessions 41-42, their objectives in the notebook); the
+    # chain takes its record as given.
+    Step("push9", "given", _r("2026-12-25-fow-push9-notshipped.npy")),
+    Step("screen28", "edit", _r("2026-12-25-fow-screen28.npy"), inputs=("push9",),
+         edit=screen_draw),
+    Step("pol1", "landing", _r("2026-12-25-fow-pol1.npy"),
+         (*POLISH, "--params", "@walk_fow-s35", "--start", "@screen28")),
+    _export_landing("pol1-set", "pol1", "heel_loops", "walk_fow-s35", "mid-launch", ""),
+    Step("pol1-launch", "launch", _r("2026-12-25-fow-pol1-launch-standing.json"),
+         ("@pol1-set", "100", "40", "5", "58")),
+    _export_landing("walk_fow", "pol1", "heel_loops", "walk_fow-s35", "pol1-launch",
                     "sbbw_jax/data/params/walk_fow.json"),
 )
 STEPS = {step.name: step for step in CHAIN}

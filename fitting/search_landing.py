@@ -584,8 +584,9 @@ def export(probe: Probe, base_name: str, u, out: pathlib.Path, start_from=None):
     (out / "changes.txt").write_text(
         f"Values moved from the set '{base_name}' by fitting/search_landing.py "
         f"(--knobs {probe.name}{held}; the\nruns of docs/notes/2026-12-12-emg.md, sessions "
-        f"19-20 and 28-33, and of docs/notes/2026-12-12-floquet.md,\nsessions 34-35); every "
-        f"other value is '{base_name}''s.\n\n"
+        f"19-20 and 28-33, of docs/notes/2026-12-12-floquet.md,\nsessions 34-35, and of "
+        f"docs/notes/2026-12-12-calibration.md, sessions 41-43); every other value\nis "
+        f"'{base_name}''s.\n\n"
         + fit.format_changes(changes) + "\n")
     return params
 

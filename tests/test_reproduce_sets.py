@@ -14,12 +14,13 @@ import reproduce_sets  # noqa: E402
 
 
 def test_every_hand_edit_of_the_chain_gives_its_record_from_its_inputs_records():
-    """The eight hand edits (FOW entries on r532, GM 0.13 at 1.06, the base's tonic TA, IP's
-    and BFS's knobs appended, the trunk PD's start and grid point, the sr6-sr8 midpoint) give
-    their recorded knobs from their inputs' records to rounding."""
+    """The nine hand edits (FOW entries on r532, GM 0.13 at 1.06, the base's tonic TA, IP's
+    and BFS's knobs appended, the trunk PD's start and grid point, the sr6-sr8 midpoint, the
+    screen's draw about push9) give their recorded knobs from their inputs' records to
+    rounding."""
     found = reproduce_sets.check_edits()
     assert sorted(found) == sorted(["fow-start", "f3-gm13", "land6-start", "land8-start",
-                                    "bfs-start", "tr2-start", "tr2g1", "mid"])
+                                    "bfs-start", "tr2-start", "tr2g1", "mid", "screen28"])
     assert max(found.values()) < 1e-9, found
 
 

@@ -16,16 +16,18 @@ import search_landing  # noqa: E402
 from sbbw_jax.constants import BFL, BFS, IP, KNEE, RET, TA  # noqa: E402
 
 DT = 0.0005
-# Each landing-searched set: (name, knob record, --knobs, --hold, base, start-up), paths as its
-# changes file names them.
-RECORDS = "fitting/records/2026-12-24-"
+# Each landing-searched set: (its file, knob record, --knobs, --hold, base, start-up), paths as
+# its changes file names them.
+RECORDS, R25 = "fitting/records/2026-12-24-", "fitting/records/2026-12-25-"
+HELD = "swing_phase,swing_width"
 EXPORTS = [
-    ("walk_braking", RECORDS + "braking-follow-point.npy", "heel", "",
+    ("sbbw_jax/data/params/walk_braking.json", RECORDS + "braking-follow-point.npy", "heel", "",
      RECORDS + "walk-follow-point-r532.json", RECORDS + "braking-follow-point-standing.json"),
-    ("walk_fow", RECORDS + "fow-landing-sr6-sr8-mid.npy", "heel_trunk", "swing_phase,swing_width",
+    (R25 + "walk-fow-s35.json", RECORDS + "fow-landing-sr6-sr8-mid.npy", "heel_trunk", HELD,
      RECORDS + "fow-gm4-ip4-f9.json", RECORDS + "fow-mid-launch-standing.json"),
+    ("sbbw_jax/data/params/walk_fow.json", R25 + "fow-pol1.npy", "heel_loops", HELD,
+     R25 + "walk-fow-s35.json", R25 + "fow-pol1-launch-standing.json"),
 ]
-SHIPPED = ROOT / "sbbw_jax" / "data" / "params"
 
 
 def _landing_trajectory(lag_s: float, lowering: float, ankle: float) -> dict:
@@ -271,22 +273,24 @@ def test_walk_fows_knobs_are_the_midpoint_of_two_searched_records():
     assert np.max(np.abs(sr6 - sr8)) > 0.01  # two different points, not one record twice
 
 
-@pytest.mark.parametrize("name, record, knobs, hold, base, start_up", EXPORTS)
-def test_each_landing_searched_set_is_its_record_exported(name, record, knobs, hold, base,
+@pytest.mark.parametrize("target, record, knobs, hold, base, start_up", EXPORTS)
+def test_each_landing_searched_set_is_its_record_exported(target, record, knobs, hold, base,
                                                           start_up, tmp_path):
-    """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs) and
-    `walk_fow` (its EMG refinement f9 with the heel, IP, BFS and trunk knobs, the FOW pulse's
-    timing held) are their records exported with the standing schedule found for each, byte for
-    byte: the command, in its own process (the package's default float32, where this suite runs
-    float64); the changes file lists exactly those values."""
+    """`walk_braking` (the `walk` of session 27, frozen as its record, with the heel knobs),
+    session 35's `walk_fow` (its EMG refinement f9 with the heel, IP, BFS and trunk knobs, the
+    FOW pulse's timing held) and today's `walk_fow` (session 35's with the long loops' knobs
+    too: the polish pol1 of session 43) are their records exported with the standing schedule
+    found for each, byte for byte: the command, in its own process (the package's default
+    float32, where this suite runs float64); the changes file lists exactly those values."""
     subprocess.run([sys.executable, str(ROOT / "fitting" / "search_landing.py"), "export",
                     record, "--knobs", knobs, "--hold", hold, "--params", base,
                     "--start-from", start_up, "--out", str(tmp_path)],
                    check=True, capture_output=True, cwd=ROOT,
                    env={**os.environ, "JAX_ENABLE_X64": "0"})
-    for exported, shipped in (("walk.json", f"{name}.json"),
-                              ("changes.txt", f"{name}.changes.txt")):
-        assert (tmp_path / exported).read_bytes() == (SHIPPED / shipped).read_bytes()
+    target = ROOT / target
+    for exported, kept in (("walk.json", target), ("changes.txt",
+                                                   target.with_suffix(".changes.txt"))):
+        assert (tmp_path / exported).read_bytes() == kept.read_bytes()
 
 
 def test_the_torque_term_hinges_each_joint_a_margin_under_point_8s_bound():
