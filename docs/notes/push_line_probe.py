@@ -7,9 +7,10 @@ variant over 30 s as it is and under `slow_robustness_probe.GAIN_CHANGES` (how m
 walk). One vmapped batch a kind of rollout, 4 points a batch, in the current precision.
 
 `random CENTRE.npy SIGMA N SEED DIR`: the same of N random points about CENTRE, each coordinate
-normal with SD SIGMA (as CMA-ES samples), the points saved to DIR (`random07.npy`, ...): the slow
-walk survives 30 s as by a coin toss beyond about 0.01 of a point (session 43), so screening
-many points for the rows a search cannot follow is cheaper than searching.
+normal with SD SIGMA (as CMA-ES samples), the points saved to DIR (`random7.npy`,
+`random28.npy`, ...): the slow walk survives 30 s as by a coin toss beyond about 0.01 of a point
+(session 43), so screening many points for the rows a search cannot follow is cheaper than
+searching.
 
 Usage: python docs/notes/push_line_probe.py A.npy B.npy 0,0.25,0.5,0.75,1
        python docs/notes/push_line_probe.py random B.npy 0.01 32 0 DIR
