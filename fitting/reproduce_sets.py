@@ -183,10 +183,8 @@ def midpoint(a, b):
 
 def screen_draw(push9):
     """The 28th point of the screen about push9 (calibration notebook, session 43:
-    `docs/notes/push_line_probe.py random push9 0.01 96 2 DIR`): push9 + 0.01 x row 28 of the
-    standard normal draw of seed 2, clipped to the unit cube."""
-    move = 0.01 * np.random.default_rng(2).standard_normal((96, len(push9)))[28]
-    return np.clip(np.asarray(push9) + move, 0.0, 1.0)
+    `docs/notes/push_line_probe.py random push9 0.01 96 2 DIR`, `search_landing.screen_points`)."""
+    return search_landing.screen_points(push9, 0.01, 96, 2)[28]
 
 
 def _r(name):

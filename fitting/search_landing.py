@@ -413,6 +413,15 @@ def scaled_copies(params, changes) -> list:
         np.asarray(values), mode="scale"))
 
 
+def screen_points(centre, sigma: float, n: int, seed: int) -> list:
+    """`n` random unit-cube points about `centre` (d,): `centre` + `sigma` x row k of seed
+    `seed`'s standard normal draw (n, d), clipped to [0, 1] (session 43's screens; row k is the
+    same for every n > k)."""
+    centre = np.asarray(centre)
+    moves = sigma * np.random.default_rng(seed).standard_normal((n, centre.size))
+    return [np.clip(centre + d, 0.0, 1.0) for d in moves]
+
+
 def parse_changes(text: str) -> tuple:
     """`PATH*SCALE,...` -> ((path, scale), ...), commas inside a path's index kept
     (`pattern.synergy[0,2]*0.99`); ValueError naming the malformed item."""

@@ -92,8 +92,7 @@ if __name__ == "__main__":
     unit = lambda f: probe.unit(base) if f == "walk_fow" else np.load(f)  # noqa: E731
     if sys.argv[1] == "random":
         centre, sigma, n, seed = unit(sys.argv[2]), float(sys.argv[3]), *map(int, sys.argv[4:6])
-        moves = sigma * np.random.default_rng(seed).standard_normal((n, centre.size))
-        us = [centre] + [np.clip(centre + d, 0, 1) for d in moves]
+        us = [centre] + search_landing.screen_points(centre, sigma, n, seed)
         labels = ["centre"] + [f"random {k:2d}" for k in range(n)]
         for label, u in zip(labels, us, strict=True):
             np.save(pathlib.Path(sys.argv[6]) / f"{label.replace(' ', '')}.npy", u)
